@@ -36,6 +36,16 @@ pose, lidar) drives episodes seeded ``BC_SEED_BASE + k`` until ``N`` steps of it
 collected; the observation statistics are initialised from them, the policy mean is fitted to the
 teacher's actions (MSE) and the value head to the normalised discounted returns, for ``--bc-epochs``.
 
+``--dagger-iters K`` (with ``--bc-steps``) then runs K rounds of DAgger (Ross, Gordon & Bagnell 2011)
+before PPO: round ``i`` drives ``--dagger-episodes`` episodes (seeds ``DAGGER_SEED_BASE + 1000 i + k``)
+with the teacher's action executed with probability ``--dagger-beta ** (i + 1)`` and the current
+policy's mean action otherwise, labels every visited state with the action the teacher would take there
+(the teacher runs alongside, tracking and replanning from wherever the robot actually is), adds these
+states to the data set and refits the policy on all of it. Plain behaviour cloning only sees the
+teacher's own states, so the cloned policy drifts into states it never saw (door jambs) and hits walls;
+DAgger trains exactly on those. The success rate of the policy alone is measured on the
+periodic-evaluation seeds after every round and written to ``TRAINING.txt``.
+
 ``--eval-only DIR`` skips training and only measures the held-out success rate of the model saved in ``DIR``
 (with the subgoal setting of its ``policy_config.json``; none = plain observations).
 Environment config keys can be set with ``--config key=value`` (values parsed as YAML; repeatable) for
@@ -62,6 +72,7 @@ ENV_ID = "AStarLab-v0"
 EVAL_SEED_BASE = 500_000
 HELDOUT_SEED_BASE = 1_000_000
 BC_SEED_BASE = 2_000_000
+DAGGER_SEED_BASE = 3_000_000
 ALGOS = ("ppo", "sac")
 
 
@@ -317,8 +328,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--torch-threads", type=int, default=1)
     p.add_argument("--bc-steps", type=int, default=0, help="PPO: behaviour-cloning warm-start steps (0=off)")
     p.add_argument("--bc-teacher", default="improved_astar", help="registry agent used as BC teacher")
+    p.add_argument(
+        "--bc-teacher-param", action="append", metavar="KEY=VALUE",
+        help="a parameter of the teacher agent (YAML value; repeatable), e.g. safety_margin=0.15",
+    )
     p.add_argument("--bc-epochs", type=int, default=10)
     p.add_argument("--bc-log-std", type=float, default=-1.0, help="policy log std after the BC warm start")
+    p.add_argument("--dagger-iters", type=int, default=0, help="PPO: DAgger rounds after the BC warm start")
+    p.add_argument("--dagger-episodes", type=int, default=40, help="episodes per DAgger round")
+    p.add_argument(
+        "--dagger-beta", type=float, default=0.5, help="teacher-executes probability base (beta ** (round+1))"
+    )
     p.add_argument(
         "--max-train-minutes",
         type=float,
@@ -336,14 +356,15 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def collect_teacher(env_id, config, subgoal, steps: int, teacher: str = "improved_astar", gamma=0.99):
+def collect_teacher(env_id, config, subgoal, steps: int, teacher: str = "improved_astar", gamma=0.99,
+                    teacher_params: dict | None = None):
     """Observations (the policy's view), teacher actions and discounted returns of the teacher's successful
     episodes, seeds ``BC_SEED_BASE + k``, until ``steps`` transitions. Returns (obs dict, actions, returns,
     rewards-per-episode list, stats)."""
     from .registry import make_agent
 
     env = make_env(env_id, config, subgoal)
-    agent = make_agent(teacher, env.unwrapped)
+    agent = make_agent(teacher, env.unwrapped, **dict(teacher_params or {}))
     keep_obs: dict[str, list] = {}
     keep_act, keep_ret, ep_rewards = [], [], []
     outcomes: Counter = Counter()
@@ -385,6 +406,58 @@ def collect_teacher(env_id, config, subgoal, steps: int, teacher: str = "improve
     obs_arr = {key: np.stack(v) for key, v in keep_obs.items()}
     stats = {"teacher": teacher, "episodes": k, "outcomes": dict(outcomes), "steps": n}
     return obs_arr, np.asarray(keep_act, np.float32), np.asarray(keep_ret, np.float64), ep_rewards, stats
+
+
+def dagger_rollouts(model, venv_n, env_id, config, subgoal, episodes: int, seed_base: int, beta: float,
+                    teacher: str = "improved_astar", gamma: float = 0.99, rng=None,
+                    teacher_params: dict | None = None):
+    """One DAgger round: ``episodes`` episodes seeded ``seed_base + k``; at every step the teacher (a
+    registry agent that sees the static map, pose, lidar) labels the state with its action, and the
+    executed action is the teacher's with probability ``beta``, else the policy's deterministic action.
+    Returns (obs dict, labels, discounted returns, rewards-per-episode list, outcome counts)."""
+    from .registry import make_agent
+
+    rng = np.random.default_rng(seed_base) if rng is None else rng
+    env = make_env(env_id, config, subgoal)
+    agent = make_agent(teacher, env.unwrapped, **dict(teacher_params or {}))
+    keep_obs: dict[str, list] = {}
+    keep_act, keep_ret, ep_rewards = [], [], []
+    outcomes: Counter = Counter()
+    try:
+        for k in range(int(episodes)):
+            obs, info = env.reset(seed=seed_base + k)
+            agent.reset({kk: v for kk, v in obs.items() if kk != "subgoal"}, info)
+            ep_rew = []
+            while True:
+                label = np.clip(agent.act({kk: v for kk, v in obs.items() if kk != "subgoal"}, info), -1, 1)
+                for key, v in obs.items():
+                    keep_obs.setdefault(key, []).append(np.asarray(v, np.float32))
+                keep_act.append(np.asarray(label, np.float32))
+                if rng.random() < beta:
+                    a = label
+                else:
+                    a, _ = model.predict(venv_n.normalize_obs(obs), deterministic=True)
+                obs, r, terminated, truncated, info = env.step(a)
+                ep_rew.append(float(r))
+                if terminated or truncated:
+                    break
+            outcomes[str(info.get("outcome"))] += 1
+            g, rets = 0.0, []
+            for r in reversed(ep_rew):
+                g = r + gamma * g
+                rets.append(g)
+            keep_ret.extend(reversed(rets))
+            ep_rewards.append(ep_rew)
+    finally:
+        env.close()
+    obs_arr = {key: np.stack(v) for key, v in keep_obs.items()}
+    return obs_arr, np.asarray(keep_act, np.float32), np.asarray(keep_ret, np.float64), ep_rewards, outcomes
+
+
+def _reset_normalizer(venv_n) -> None:
+    from stable_baselines3.common.running_mean_std import RunningMeanStd
+
+    venv_n.ret_rms = RunningMeanStd(shape=())
 
 
 def behaviour_clone(model, venv_n, obs, actions, returns, ep_rewards, epochs: int, seed: int, lr=1e-3):
@@ -438,6 +511,47 @@ def behaviour_clone(model, venv_n, obs, actions, returns, ep_rewards, epochs: in
     return losses
 
 
+def run_dagger(model, venv_n, args, train_config, eval_config, subgoal, obs, act, ret, ep_rewards):
+    """``--dagger-iters`` rounds of :func:`dagger_rollouts`, each refitting on the aggregate; returns a
+    per-round record."""
+    rounds = []
+    eval_env = make_env(args.env_id, eval_config, subgoal)
+    seeds = [EVAL_SEED_BASE + k for k in range(args.eval_episodes)]
+    rng = np.random.default_rng(args.seed + DAGGER_SEED_BASE)
+    try:
+        for i in range(int(args.dagger_iters)):
+            t0 = time.perf_counter()
+            beta = float(args.dagger_beta) ** (i + 1)
+            o, a, r, er, outcomes = dagger_rollouts(
+                model, venv_n, args.env_id, train_config, subgoal, args.dagger_episodes,
+                DAGGER_SEED_BASE + 1000 * i, beta, args.bc_teacher, args.gamma, rng,
+                parse_config_items(args.bc_teacher_param),
+            )
+            obs = {k: np.concatenate([obs[k], o[k]]) for k in obs}
+            act = np.concatenate([act, a])
+            ret = np.concatenate([ret, r])
+            ep_rewards = list(ep_rewards) + list(er)
+            _reset_normalizer(venv_n)
+            loss_pi, loss_v = behaviour_clone(model, venv_n, obs, act, ret, ep_rewards, args.bc_epochs,
+                                              args.seed + i + 1)
+            summary = summarize(run_episodes(model, venv_n, eval_env, seeds)) if seeds else None
+            rec = {
+                "round": i + 1,
+                "beta": round(beta, 4),
+                "rollout_outcomes": dict(outcomes),
+                "dataset_steps": int(len(act)),
+                "loss_pi": loss_pi,
+                "eval_success_rate": None if summary is None else summary["success_rate"],
+                "eval_outcomes": None if summary is None else summary["outcomes"],
+                "wall_s": round(time.perf_counter() - t0, 1),
+            }
+            rounds.append(rec)
+            print(f"[dagger] {json.dumps(rec)}", file=sys.stderr)
+    finally:
+        eval_env.close()
+    return rounds
+
+
 def _net_arch(text: str) -> list[int]:
     try:
         sizes = [int(s) for s in text.split(",") if s.strip()]
@@ -489,6 +603,8 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit("--timesteps must be positive")
     if args.n_envs <= 0:
         raise SystemExit("--n-envs must be positive")
+    if args.dagger_iters > 0 and args.bc_steps <= 0:
+        raise SystemExit("--dagger-iters needs --bc-steps (the first round's data)")
 
     import torch
     from stable_baselines3 import PPO, SAC
@@ -614,16 +730,24 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit("--bc-steps needs --algo ppo and no --init-from")
         t_bc = time.perf_counter()
         bobs, bact, bret, brews, bstats = collect_teacher(
-            args.env_id, train_config, subgoal, args.bc_steps, args.bc_teacher, args.gamma
+            args.env_id, train_config, subgoal, args.bc_steps, args.bc_teacher, args.gamma,
+            parse_config_items(args.bc_teacher_param),
         )
         loss_pi, loss_v = behaviour_clone(model, venv_n, bobs, bact, bret, brews, args.bc_epochs, args.seed)
         import torch as _torch
 
         with _torch.no_grad():
             model.policy.log_std.fill_(float(args.bc_log_std))
-        bc_record = {**bstats, "epochs": args.bc_epochs, "loss_pi": loss_pi, "loss_v": loss_v,
+        bc_record = {**bstats, "teacher_params": parse_config_items(args.bc_teacher_param),
+                     "epochs": args.bc_epochs, "loss_pi": loss_pi, "loss_v": loss_v,
                      "log_std": args.bc_log_std, "wall_s": round(time.perf_counter() - t_bc, 1)}
         print(f"[bc] {json.dumps(bc_record)}", file=sys.stderr)
+        if args.dagger_iters > 0:
+            bc_record["dagger"] = run_dagger(
+                model, venv_n, args, train_config, eval_config, subgoal, bobs, bact, bret, brews
+            )
+            with _torch.no_grad():
+                model.policy.log_std.fill_(float(args.bc_log_std))
 
     TqdmCallback, SuccessEvalCallback, WallTimeLimit = _callbacks_module()
     progress = None if args.no_progress else TqdmCallback(args.timesteps)

@@ -11,7 +11,9 @@
   VecNormalize.normalize_obs);
 * ``train.py`` runs end to end (PPO with a SubprocVecEnv, SAC in process) on a tiny budget and writes its
   files; what it writes loads back through ``make_agent``; the behaviour-cloning warm start fits the
-  teacher's actions far better than the untrained policy or the mean action;
+  teacher's actions far better than the untrained policy or the mean action; a DAgger round labels
+  every state with the action the teacher takes there -- with beta = 1 the episode is the teacher's own
+  (replayed independently), with beta = 0 it is the policy's own (``run_episodes``);
 * missing files, bad parameters and mismatched observation spaces give clear errors.
 """
 
@@ -449,6 +451,59 @@ def test_behaviour_cloning_warm_start_fits_the_teacher(tmp_path):
     assert train.main(argv) == 0
     assert [int(r["timesteps"]) for r in _read_csv(out / "evaluations.csv")] == [0, 64]
     assert "behaviour-cloning warm start: {" in (out / "TRAINING.txt").read_text()
+
+
+def test_dagger_labels_are_the_teachers_actions_and_beta_picks_who_drives(tmp_path):
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    sg = rl.SubgoalTracker().config()
+    config = {"scenario": "lab", "num_humans": 2, "max_episode_seconds": 6.0}
+    venv = VecNormalize(DummyVecEnv([train._env_factory(train.ENV_ID, config, sg)]))
+    model = PPO("MultiInputPolicy", venv, seed=0, device="cpu", n_steps=64, batch_size=64)
+    base = 4_000_000
+
+    # beta = 1: the teacher drives, so the episode is the teacher's own (same steps, same labels)
+    obs, lab, ret, rews, out = train.dagger_rollouts(model, venv, train.ENV_ID, config, sg, 1, base, 1.0)
+    env = train.make_env(train.ENV_ID, config, sg)
+    teacher = make_agent("improved_astar", env.unwrapped)
+    o, info = env.reset(seed=base)
+    plain = {k: v for k, v in o.items() if k != "subgoal"}
+    teacher.reset(plain, info)
+    ref = []
+    while True:
+        a = teacher.act({k: v for k, v in o.items() if k != "subgoal"}, info)
+        ref.append(np.clip(a, -1, 1))
+        o, r, term, trunc, info = env.step(a)
+        if term or trunc:
+            break
+    np.testing.assert_allclose(lab, np.asarray(ref, np.float32), atol=1e-6)
+    assert len(rews[0]) == len(ref) and sum(out.values()) == 1
+    g = sum(r * 0.99**i for i, r in enumerate(rews[0]))
+    assert ret[0] == pytest.approx(g, rel=1e-9)
+
+    # beta = 0: the policy drives (its states, its episode), the teacher only labels them
+    obs0, lab0, _, rews0, _ = train.dagger_rollouts(model, venv, train.ENV_ID, config, sg, 1, base, 0.0)
+    own = train.run_episodes(model, venv, env, [base])[0]
+    assert len(lab0) == own["steps"] and sum(rews0[0]) == pytest.approx(own["return"], rel=1e-9)
+    nobs = venv.normalize_obs({k: v.copy() for k, v in obs0.items()})
+    pred, _ = model.predict(nobs, deterministic=True)
+    assert float(np.mean((np.clip(pred, -1, 1) - lab0) ** 2)) > 1e-3  # labels are not the policy's actions
+    env.close()
+    venv.close()
+
+    # the CLI: DAgger rounds need the BC data, run after it and are recorded per round
+    with pytest.raises(SystemExit, match="--dagger-iters needs --bc-steps"):
+        train.main(["--timesteps", "64", "--out", str(tmp_path / "x"), "--dagger-iters", "1"])
+    outdir = tmp_path / "dagger"
+    argv = ["--algo", "ppo", "--timesteps", "64", "--n-envs", "1", "--humans", "0", "--out", str(outdir),
+            "--n-steps", "64", "--batch-size", "64", "--n-epochs", "1", "--eval-freq", "0",
+            "--eval-episodes", "1", "--heldout-episodes", "0", "--checkpoint-freq", "0", "--no-progress",
+            "--bc-steps", "150", "--bc-epochs", "1", "--dagger-iters", "2", "--dagger-episodes", "1",
+            "--bc-teacher-param", "safety_margin=0.12"]  # fmt: skip
+    assert train.main(argv) == 0
+    text = (outdir / "TRAINING.txt").read_text()
+    assert '"round": 2' in text and '"teacher_params": {"safety_margin": 0.12}' in text
 
 
 def test_eval_only_measures_saved_model(tmp_path):

@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from astarlab.planners import OccupancyGrid, astar, loop_optimize, plan
+from astarlab.planners import OccupancyGrid, astar, geodesic_distance, loop_optimize, plan
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "movingai"
 SQRT2 = math.sqrt(2.0)
@@ -98,6 +98,7 @@ def bench_movingai(args) -> list[dict]:
         weights = np.where(grid.occupied, np.inf, 1.0).astype(np.float32)
         t = {"oct": [], "euc": [], "jps": [], "pya": []}
         exact, pya_ok = 0, 0
+        exp_oct = []
         for sx, sy, gx, gy, opt in probs:
             s, g = (sy, sx), (gy, gx)
             calls = (
@@ -113,6 +114,8 @@ def bench_movingai(args) -> list[dict]:
                     pya_ok += out is not None and abs(octile_cost(out) - opt) <= tol
                 else:
                     exact += abs(out.length - opt) <= tol
+                    if key == "oct":
+                        exp_oct.append(out.expansions)
         med = {k: statistics.median(v) for k, v in t.items()}
         pf_med = ours_pf = math.nan
         n_pf = 0
@@ -133,7 +136,25 @@ def bench_movingai(args) -> list[dict]:
             pf_med = statistics.median(t_pf)
             ours_pf = statistics.median(t_sub) / pf_med
             del pfg
+        # the nodes ANY A* with the (consistent) octile heuristic must expand on this exact graph:
+        # those with g*(n) + h(n) < C* (Dechter & Pearl); counted with a full Dijkstra from the start
+        must, budget = [], []
+        n_sub = min(len(probs), args.must_per_map)
+        sub = np.unique(np.linspace(0, len(probs) - 1, n_sub).round().astype(int)) if n_sub > 0 else []
+        for i in sub:
+            sx, sy, gx, gy, opt = probs[i]
+            gstar = geodesic_distance(grid, (sy, sx))
+            rr, cc = np.indices(gstar.shape)
+            dr, dc = np.abs(rr - gy), np.abs(cc - gx)
+            hh = np.maximum(dr, dc) + (SQRT2 - 1.0) * np.minimum(dr, dc)
+            m = int(np.count_nonzero(gstar + hh < opt - 1e-6))
+            must.append(m)
+            budget.append(t["pya"][i] / max(m, 1))
         row = dict(name=name, size=f"{grid.width}x{grid.height}", n=len(probs), **med,
+                   exp=statistics.median(exp_oct),
+                   ns_exp=statistics.median([a / b for a, b in zip(t["oct"], exp_oct)]) * 1e9,
+                   must=statistics.median(must) if must else math.nan,
+                   budget=statistics.median(budget) * 1e9 if budget else math.nan,
                    exact=exact / (3 * len(probs)), pya_ok=pya_ok / len(probs), pf=pf_med, ours_pf=ours_pf,
                    n_pf=n_pf)
         rows.append(row)
@@ -146,6 +167,15 @@ def bench_movingai(args) -> list[dict]:
           "of optimal length under sqrt(2) diagonals;\npf: python-pathfinding on "
           f"{args.pf_per_map} short-to-median problems of maps with <= {args.pf_max_cells} cells "
           "('-' = skipped)")
+    if args.must_per_map > 0:
+        print(f"\nper-node cost and the floor set by the graph ({args.must_per_map} problems per map for "
+              "'must'): exp = A* (octile) expansions, median; ns/exp = our time per expansion;\n"
+              "must = nodes with g*+h < C*, which every exact A* with this heuristic expands; "
+              "budget = pyastar2d's time / must, the ns per node an exact A* would need to tie it")
+        print(f"  {'map':<15} {'exp':>8} {'ns/exp':>7} {'must':>8} {'budget ns':>9}")
+        for r in rows:
+            print(f"  {r['name']:<15} {r['exp']:>8.0f} {r['ns_exp']:>7.0f} {r['must']:>8.0f} "
+                  f"{r['budget']:>9.0f}")
     worst = max(rows, key=lambda r: r["oct"] / r["pya"]) if rows else None
     if worst:
         met_a = "met" if all(r["oct"] <= r["pya"] for r in rows) else "NOT met"
@@ -248,9 +278,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pf-max-cells", type=int, default=300_000,
                     help="skip python-pathfinding on larger maps")
     ap.add_argument("--repeats", type=int, default=3, help="best of this many timings per problem")
+    ap.add_argument("--must-per-map", type=int, default=10,
+                    help="problems per map for the must-expand count (full Dijkstra each; 0: skip)")
     ap.add_argument("--maps", nargs="*", help="map names (default: every map in the shared folder)")
     ap.add_argument("--fresh-runs", type=int, default=3, help="fresh-process first-plan timings")
     ap.add_argument("--skip-movingai", action="store_true")
+    ap.add_argument("--skip-lab", action="store_true", help="skip the 400 x 280 grid part")
     args = ap.parse_args(argv)
 
     # warm numba's cache (compiles on a cold cache) before timing anything
@@ -263,7 +296,8 @@ def main(argv: list[str] | None = None) -> int:
             bench_movingai(args)
         else:
             print(f"Moving AI data not found at {DATA}: skipping the map benchmark")
-    bench_lab(args)
+    if not args.skip_lab:
+        bench_lab(args)
     return 0
 
 

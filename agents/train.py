@@ -830,6 +830,24 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def dagger_lines(rounds) -> list[str]:
+    """The DAgger rounds of a training record as text lines (none when DAgger was off)."""
+    if not rounds:
+        return []
+    lines = [
+        f"DAgger: {len(rounds)} rounds (seeds {DAGGER_SEED_BASE}+1000*round+k); after each, the policy "
+        f"alone on the periodic-evaluation seeds:",
+        "  round    beta  dataset steps  eval success  rollout outcomes",
+    ]
+    for r in rounds:
+        ev = "-" if r.get("eval_success_rate") is None else f"{r['eval_success_rate']:.3f}"
+        lines.append(
+            f"  {r['round']:>5d}  {r['beta']:>6.4f}  {r['dataset_steps']:>13d}  {ev:>12}  "
+            f"{json.dumps(r['rollout_outcomes'], sort_keys=True)}"
+        )
+    return lines
+
+
 def write_training_txt(
     path, command, args, model, wall, train_config, eval_config, history, heldout, stopped_by_time=False,
     subgoal=None,
@@ -866,11 +884,13 @@ def write_training_txt(
             else "subgoal: off (plain env observation; policy_config.json)"
         ),
         (
-            f"behaviour-cloning warm start: {json.dumps(bc, default=str)} (teacher's successful episodes, "
-            f"seeds {BC_SEED_BASE}+k)"
+            "behaviour-cloning warm start: "
+            f"{json.dumps({k: v for k, v in bc.items() if k != 'dagger'}, default=str)} "
+            f"(teacher's successful episodes, seeds {BC_SEED_BASE}+k)"
             if bc is not None
             else "behaviour-cloning warm start: none"
         ),
+        *dagger_lines(bc.get("dagger") if bc is not None else None),
         f"versions: python {platform.python_version()}, torch {torch.__version__}, "
         f"stable-baselines3 {stable_baselines3.__version__}, gymnasium {gymnasium.__version__}",
         "",

@@ -503,7 +503,9 @@ def test_dagger_labels_are_the_teachers_actions_and_beta_picks_who_drives(tmp_pa
             "--bc-teacher-param", "safety_margin=0.12"]  # fmt: skip
     assert train.main(argv) == 0
     text = (outdir / "TRAINING.txt").read_text()
-    assert '"round": 2' in text and '"teacher_params": {"safety_margin": 0.12}' in text
+    assert "DAgger: 2 rounds" in text and '"teacher_params": {"safety_margin": 0.12}' in text
+    rows = text.split("DAgger: 2 rounds", 1)[1].splitlines()[2:4]
+    assert [int(r.split()[0]) for r in rows] == [1, 2] and [float(r.split()[1]) for r in rows] == [0.5, 0.25]
 
 
 def test_eval_only_measures_saved_model(tmp_path):

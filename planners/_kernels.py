@@ -96,56 +96,6 @@ def _pop(hk, hn, size):
 
 
 @njit(inline="always")
-def _push4(hk, hn, size, key, node):
-    """Insert ``(key, node)`` into the 4-ary min-heap ``hk``/``hn`` (A*). Returns the new size."""
-    i = size
-    while i > 0:
-        p = (i - 1) >> 2
-        pk = hk[p]
-        if pk <= key:
-            break
-        hk[i] = pk
-        hn[i] = hn[p]
-        i = p
-    hk[i] = key
-    hn[i] = node
-    return size + 1
-
-
-@njit(inline="always")
-def _pop4(hk, hn, size):
-    """Remove the root of the 4-ary heap (read ``hn[0]`` first). Returns the new size."""
-    size -= 1
-    if size <= 0:
-        return 0
-    key = hk[size]
-    node = hn[size]
-    i = 0
-    while True:
-        c = 4 * i + 1
-        if c >= size:
-            break
-        m = c
-        mk = hk[c]
-        e = c + 4
-        if e > size:
-            e = size
-        for j in range(c + 1, e):
-            kj = hk[j]
-            if kj < mk:
-                mk = kj
-                m = j
-        if key <= mk:
-            break
-        hk[i] = mk
-        hn[i] = hn[m]
-        i = m
-    hk[i] = key
-    hn[i] = node
-    return size
-
-
-@njit(inline="always")
 def _push2(hf, hg, hn, size, f, g, node):
     """Two-key heap (Theta*): smaller ``f`` first, then larger ``g``."""
     i = size
@@ -357,40 +307,10 @@ def _extract(sp, start, goal, W, ox, oy, res):
     return cells, pts
 
 
-@njit(inline="always")
-def _relax_hold(nb, nr, nc, ng, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb, tmask, tscale,
-                hk, hn, size, bkey, bnode):
-    """:func:`_relax`, except that the best (smallest-key) neighbour of this expansion is held back in
-    ``(bkey, bnode)`` instead of being pushed; the one it displaces goes to the heap."""
-    st = sp[nb] & HIGH
-    if st == clk:
-        return size, bkey, bnode
-    if st == opk and ng + G_EPS >= g[nb]:
-        return size, bkey, bnode
-    g[nb] = ng
-    sp[nb] = opk | cur
-    f = ng + _heuristic(nr, nc, gr, gc, hmode, weight)  # Eq. 1: f = g + h
-    t = np.int64(ng * tscale)
-    if t > tmask:
-        t = tmask
-    key = (np.int64(f * fscale + 0.5) << tb) | (tmask - t)
-    if bnode < 0:
-        return size, key, nb
-    if key < bkey:
-        return _push4(hk, hn, size, bkey, bnode), key, nb
-    return _push4(hk, hn, size, key, nb), bkey, bnode
-
-
 @njit(cache=True)
 def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, hk, hn, fscale, tb, tscale,
                  ox, oy, res):
     """8-connected A* (paper Section 2.1).
-
-    The open list is a 4-ary heap (lazy deletion, as above) plus one held node: of the neighbours an
-    expansion relaxes, the one with the smallest key is not pushed but kept aside, and expanded next
-    without touching the heap when its key is no larger than the heap's top -- which is the node a
-    push-all-then-pop A* would pop next (up to the order among exactly equal keys). Heading straight for
-    the goal through free space, most expansions take this short cut.
 
     Returns ``(status, length_cells, expansions, cells, points)``."""
     opk = np.int64(2 * gen) << 32
@@ -402,19 +322,14 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, 
     gc = goal - gr * W
     g[start] = 0.0
     sp[start] = opk | start
-    size = 0
-    nxt = np.int64(start)
+    hk[0] = 0
+    hn[0] = start
+    size = 1
     expansions = 0
     status = STATUS_NOT_FOUND
-    while True:
-        if nxt >= 0:
-            cur = nxt
-            nxt = -1
-        elif size > 0:
-            cur = np.int64(hn[0])
-            size = _pop4(hk, hn, size)
-        else:
-            break
+    while size > 0:
+        cur = np.int64(hn[0])
+        size = _pop(hk, hn, size)
         v = sp[cur]
         if (v & HIGH) == clk:
             continue  # a stale duplicate (lazy deletion)
@@ -423,7 +338,7 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, 
         if cur == goal:
             status = STATUS_FOUND
             break
-        if size + 9 > cap:
+        if size + 8 > cap:
             status = STATUS_HEAP_FULL
             break
         gcur = g[cur]
@@ -435,24 +350,18 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, 
         lt = c > 0 and occ[cur - 1] == 0
         gs = gcur + 1.0
         gd = gcur + SQRT2
-        bkey = np.int64(0)
-        bnode = np.int64(-1)
         if up:
-            size, bkey, bnode = _relax_hold(cur + W, r + 1, c, gs, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size = _relax(cur + W, r + 1, c, gs, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb,
+                          tmask, tscale, hk, hn, size)
         if dn:
-            size, bkey, bnode = _relax_hold(cur - W, r - 1, c, gs, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size = _relax(cur - W, r - 1, c, gs, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb,
+                          tmask, tscale, hk, hn, size)
         if rt:
-            size, bkey, bnode = _relax_hold(cur + 1, r, c + 1, gs, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size = _relax(cur + 1, r, c + 1, gs, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb,
+                          tmask, tscale, hk, hn, size)
         if lt:
-            size, bkey, bnode = _relax_hold(cur - 1, r, c - 1, gs, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size = _relax(cur - 1, r, c - 1, gs, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb,
+                          tmask, tscale, hk, hn, size)
         if corner_cut:
             # any diagonal move into a free cell
             ne = r + 1 < H and c + 1 < W and occ[cur + W + 1] == 0
@@ -466,26 +375,17 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, 
             se = dn and rt and occ[cur - W + 1] == 0
             sw = dn and lt and occ[cur - W - 1] == 0
         if ne:
-            size, bkey, bnode = _relax_hold(cur + W + 1, r + 1, c + 1, gd, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size = _relax(cur + W + 1, r + 1, c + 1, gd, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale,
+                          tb, tmask, tscale, hk, hn, size)
         if nw:
-            size, bkey, bnode = _relax_hold(cur + W - 1, r + 1, c - 1, gd, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size = _relax(cur + W - 1, r + 1, c - 1, gd, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale,
+                          tb, tmask, tscale, hk, hn, size)
         if se:
-            size, bkey, bnode = _relax_hold(cur - W + 1, r - 1, c + 1, gd, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size = _relax(cur - W + 1, r - 1, c + 1, gd, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale,
+                          tb, tmask, tscale, hk, hn, size)
         if sw:
-            size, bkey, bnode = _relax_hold(cur - W - 1, r - 1, c - 1, gd, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
-        if bnode >= 0:
-            if size == 0 or bkey <= hk[0]:
-                nxt = bnode
-            else:
-                size = _push4(hk, hn, size, bkey, bnode)
+            size = _relax(cur - W - 1, r - 1, c - 1, gd, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale,
+                          tb, tmask, tscale, hk, hn, size)
     if status == STATUS_FOUND:
         cells, pts = _extract(sp, start, goal, W, ox, oy, res)
         return status, g[goal], expansions, cells, pts

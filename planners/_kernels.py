@@ -13,9 +13,12 @@ Conventions shared by the kernels:
   (float64) and ``sp`` (int64) packing a generation stamp in the high 32 bits and the
   parent node in the low 32 bits; stamp ``2*gen`` = open with a valid ``g``,
   ``2*gen + 1`` = closed, anything else = unseen in this search;
-* the open list is a custom binary min-heap with lazy deletion (duplicates are skipped
-  when popped closed). When it would overflow its preallocated capacity the kernel
-  returns status ``-1`` and the caller retries with a doubled heap (rare).
+* the open list is a custom min-heap with lazy deletion (duplicates are skipped when
+  popped closed): 4-ary for A* (plus one held node, see :func:`astar_kernel`), binary
+  elsewhere. When it would overflow its preallocated capacity the kernel returns status
+  ``-1`` and the caller retries with a doubled heap (rare);
+* the search kernels allocate nothing and are compiled without numba's runtime
+  (``_nrt=False``); the Python layer reads the path out of ``sp`` afterwards.
 
 A* heap keys (one int64 per entry): ``f = g + h`` (paper Eq. 1) rounded to a multiple of
 ``1 / fscale`` (2**-20 cells unless the grid is enormous) in the high bits, and a coarse
@@ -90,6 +93,56 @@ def _pop(hk, hn, size):
         hk[i] = ck
         hn[i] = hn[c]
         i = c
+    hk[i] = key
+    hn[i] = node
+    return size
+
+
+@njit(inline="always")
+def _push4(hk, hn, size, key, node):
+    """Insert ``(key, node)`` into the 4-ary min-heap ``hk``/``hn`` (A*). Returns the new size."""
+    i = size
+    while i > 0:
+        p = (i - 1) >> 2
+        pk = hk[p]
+        if pk <= key:
+            break
+        hk[i] = pk
+        hn[i] = hn[p]
+        i = p
+    hk[i] = key
+    hn[i] = node
+    return size + 1
+
+
+@njit(inline="always")
+def _pop4(hk, hn, size):
+    """Remove the root of the 4-ary heap (read ``hn[0]`` first). Returns the new size."""
+    size -= 1
+    if size <= 0:
+        return 0
+    key = hk[size]
+    node = hn[size]
+    i = 0
+    while True:
+        c = 4 * i + 1
+        if c >= size:
+            break
+        m = c
+        mk = hk[c]
+        e = c + 4
+        if e > size:
+            e = size
+        for j in range(c + 1, e):
+            kj = hk[j]
+            if kj < mk:
+                mk = kj
+                m = j
+        if key <= mk:
+            break
+        hk[i] = mk
+        hn[i] = hn[m]
+        i = m
     hk[i] = key
     hn[i] = node
     return size
@@ -286,7 +339,7 @@ def _relax(nb, nr, nc, ng, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, 
 
 
 @njit(cache=True)
-def _extract(sp, start, goal, W, ox, oy, res):
+def extract_path(sp, start, goal, W, ox, oy, res):
     """Follow the parent links from ``goal`` back to ``start``: cells and world points."""
     n = 1
     v = goal
@@ -307,12 +360,44 @@ def _extract(sp, start, goal, W, ox, oy, res):
     return cells, pts
 
 
-@njit(cache=True)
-def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, hk, hn, fscale, tb, tscale,
-                 ox, oy, res):
+@njit(inline="always")
+def _relax_hold(nb, nr, nc, ng, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb, tmask, tscale,
+                hk, hn, size, bkey, bnode):
+    """:func:`_relax`, except that the best (smallest-key) neighbour of this expansion is held back in
+    ``(bkey, bnode)`` instead of being pushed; the one it displaces goes to the heap."""
+    st = sp[nb] & HIGH
+    if st == clk:
+        return size, bkey, bnode
+    if st == opk and ng + G_EPS >= g[nb]:
+        return size, bkey, bnode
+    g[nb] = ng
+    sp[nb] = opk | cur
+    f = ng + _heuristic(nr, nc, gr, gc, hmode, weight)  # Eq. 1: f = g + h
+    t = np.int64(ng * tscale)
+    if t > tmask:
+        t = tmask
+    key = (np.int64(f * fscale + 0.5) << tb) | (tmask - t)
+    if bnode < 0:
+        return size, key, nb
+    if key < bkey:
+        return _push4(hk, hn, size, bkey, bnode), key, nb
+    return _push4(hk, hn, size, key, nb), bkey, bnode
+
+
+@njit(cache=True, _nrt=False)
+def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, hk, hn, fscale, tb, tscale):
     """8-connected A* (paper Section 2.1).
 
-    Returns ``(status, length_cells, expansions, cells, points)``."""
+    The open list is a 4-ary heap (lazy deletion, as above) plus one held node: of the neighbours an
+    expansion relaxes, the one with the smallest key is not pushed but kept aside, and expanded next
+    without touching the heap when its key is no larger than the heap's top -- which is the node a
+    push-all-then-pop A* would pop next (up to the order among exactly equal keys). Heading straight for
+    the goal through free space, most expansions take this short cut.
+
+    Returns ``(status, length_cells, expansions)``; on success the caller reads the path out of the
+    parent links with :func:`extract_path`. Compiled without numba's reference-counting runtime
+    (``_nrt=False``: it allocates nothing): with it, the inlined helpers that take arrays paid an
+    atomic incref/decref pair per call, ~30 % of the search time."""
     opk = np.int64(2 * gen) << 32
     clk = np.int64(2 * gen + 1) << 32
     tmask = (np.int64(1) << tb) - 1
@@ -322,14 +407,19 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, 
     gc = goal - gr * W
     g[start] = 0.0
     sp[start] = opk | start
-    hk[0] = 0
-    hn[0] = start
-    size = 1
+    size = 0
+    nxt = np.int64(start)
     expansions = 0
     status = STATUS_NOT_FOUND
-    while size > 0:
-        cur = np.int64(hn[0])
-        size = _pop(hk, hn, size)
+    while True:
+        if nxt >= 0:
+            cur = nxt
+            nxt = -1
+        elif size > 0:
+            cur = np.int64(hn[0])
+            size = _pop4(hk, hn, size)
+        else:
+            break
         v = sp[cur]
         if (v & HIGH) == clk:
             continue  # a stale duplicate (lazy deletion)
@@ -338,7 +428,7 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, 
         if cur == goal:
             status = STATUS_FOUND
             break
-        if size + 8 > cap:
+        if size + 9 > cap:
             status = STATUS_HEAP_FULL
             break
         gcur = g[cur]
@@ -350,18 +440,24 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, 
         lt = c > 0 and occ[cur - 1] == 0
         gs = gcur + 1.0
         gd = gcur + SQRT2
+        bkey = np.int64(0)
+        bnode = np.int64(-1)
         if up:
-            size = _relax(cur + W, r + 1, c, gs, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb,
-                          tmask, tscale, hk, hn, size)
+            size, bkey, bnode = _relax_hold(cur + W, r + 1, c, gs, cur, g, sp, opk, clk, gr, gc,
+                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
+                                            bnode)
         if dn:
-            size = _relax(cur - W, r - 1, c, gs, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb,
-                          tmask, tscale, hk, hn, size)
+            size, bkey, bnode = _relax_hold(cur - W, r - 1, c, gs, cur, g, sp, opk, clk, gr, gc,
+                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
+                                            bnode)
         if rt:
-            size = _relax(cur + 1, r, c + 1, gs, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb,
-                          tmask, tscale, hk, hn, size)
+            size, bkey, bnode = _relax_hold(cur + 1, r, c + 1, gs, cur, g, sp, opk, clk, gr, gc,
+                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
+                                            bnode)
         if lt:
-            size = _relax(cur - 1, r, c - 1, gs, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb,
-                          tmask, tscale, hk, hn, size)
+            size, bkey, bnode = _relax_hold(cur - 1, r, c - 1, gs, cur, g, sp, opk, clk, gr, gc,
+                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
+                                            bnode)
         if corner_cut:
             # any diagonal move into a free cell
             ne = r + 1 < H and c + 1 < W and occ[cur + W + 1] == 0
@@ -375,21 +471,29 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, 
             se = dn and rt and occ[cur - W + 1] == 0
             sw = dn and lt and occ[cur - W - 1] == 0
         if ne:
-            size = _relax(cur + W + 1, r + 1, c + 1, gd, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale,
-                          tb, tmask, tscale, hk, hn, size)
+            size, bkey, bnode = _relax_hold(cur + W + 1, r + 1, c + 1, gd, cur, g, sp, opk, clk, gr, gc,
+                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
+                                            bnode)
         if nw:
-            size = _relax(cur + W - 1, r + 1, c - 1, gd, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale,
-                          tb, tmask, tscale, hk, hn, size)
+            size, bkey, bnode = _relax_hold(cur + W - 1, r + 1, c - 1, gd, cur, g, sp, opk, clk, gr, gc,
+                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
+                                            bnode)
         if se:
-            size = _relax(cur - W + 1, r - 1, c + 1, gd, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale,
-                          tb, tmask, tscale, hk, hn, size)
+            size, bkey, bnode = _relax_hold(cur - W + 1, r - 1, c + 1, gd, cur, g, sp, opk, clk, gr, gc,
+                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
+                                            bnode)
         if sw:
-            size = _relax(cur - W - 1, r - 1, c - 1, gd, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale,
-                          tb, tmask, tscale, hk, hn, size)
+            size, bkey, bnode = _relax_hold(cur - W - 1, r - 1, c - 1, gd, cur, g, sp, opk, clk, gr, gc,
+                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
+                                            bnode)
+        if bnode >= 0:
+            if size == 0 or bkey <= hk[0]:
+                nxt = bnode
+            else:
+                size = _push4(hk, hn, size, bkey, bnode)
     if status == STATUS_FOUND:
-        cells, pts = _extract(sp, start, goal, W, ox, oy, res)
-        return status, g[goal], expansions, cells, pts
-    return status, np.inf, expansions, np.empty((0, 2), np.int64), np.empty((0, 2), np.float64)
+        return status, g[goal], expansions
+    return status, np.inf, expansions
 
 
 # ------------------------------------------------------ jump point search
@@ -556,7 +660,7 @@ def _jump_diag(occ, rb, cb, H, W, r, c, dr, dc, gr, gc):
 
 
 @njit(cache=True)
-def _extract_jumps(sp, start, goal, W, ox, oy, res):
+def extract_jump_path(sp, start, goal, W, ox, oy, res):
     """Parent links between jump points are straight or diagonal runs: fill in every cell."""
     n = 1
     v = goal
@@ -604,15 +708,15 @@ def _relax_jump(r, c, sr, sc, k, cur, gcur, g, sp, opk, clk, W, gr, gc, hmode, w
                   hk, hn, size)
 
 
-@njit(cache=True)
-def jps_kernel(occ, rb, cb, H, W, start, goal, hmode, weight, g, sp, gen, hk, hn, fscale, tb, tscale,
-               ox, oy, res):
+@njit(cache=True, _nrt=False)
+def jps_kernel(occ, rb, cb, H, W, start, goal, hmode, weight, g, sp, gen, hk, hn, fscale, tb, tscale, dirs):
     """A* over jump points (Harabor & Grastien's JPS, the variant without corner cutting).
 
     The same optimal lengths as :func:`astar_kernel` on the same graph; only jump points
     enter the open list. Straight scans run 64 cells at a time on the bitsets of
-    :func:`build_bitsets` (``rb`` rows, ``cb`` columns). Same return layout (``cells`` is the
-    full cell path)."""
+    :func:`build_bitsets` (``rb`` rows, ``cb`` columns). ``dirs`` is an (8, 2) int64 scratch
+    array. Same return layout (no runtime, as :func:`astar_kernel`); the path between jump
+    points is filled in by :func:`extract_jump_path`."""
     opk = np.int64(2 * gen) << 32
     clk = np.int64(2 * gen + 1) << 32
     tmask = (np.int64(1) << tb) - 1
@@ -626,7 +730,6 @@ def jps_kernel(occ, rb, cb, H, W, start, goal, hmode, weight, g, sp, gen, hk, hn
     size = 1
     expansions = 0
     status = STATUS_NOT_FOUND
-    dirs = np.empty((8, 2), np.int64)
     while size > 0:
         cur = np.int64(hn[0])
         size = _pop(hk, hn, size)
@@ -698,9 +801,8 @@ def jps_kernel(occ, rb, cb, H, W, start, goal, hmode, weight, g, sp, gen, hk, hn
                 size = _relax_jump(r, c, sr, sc, k, cur, gcur, g, sp, opk, clk, W, gr, gc, hmode, weight,
                                    fscale, tb, tmask, tscale, hk, hn, size)
     if status == STATUS_FOUND:
-        cells, pts = _extract_jumps(sp, start, goal, W, ox, oy, res)
-        return status, g[goal], expansions, cells, pts
-    return status, np.inf, expansions, np.empty((0, 2), np.int64), np.empty((0, 2), np.float64)
+        return status, g[goal], expansions
+    return status, np.inf, expansions
 
 
 # ------------------------------------------------------------------ Theta*
@@ -728,11 +830,12 @@ def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, W, los_mode, g, sp,
     return _push2(hf, hg, hn, size, ng + weight * math.sqrt(er * er + ec * ec), ng, nb)
 
 
-@njit(cache=True)
-def theta_star_kernel(occ, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hg, hn, ox, oy, res):
+@njit(cache=True, _nrt=False)
+def theta_star_kernel(occ, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hg, hn):
     """Theta* (Nash et al. 2007) on the 8-connected grid without corner cutting, with the
     line of sight ``los_mode``. Same return layout as :func:`astar_kernel` (full-precision
-    ``f`` keys here: Theta* costs are sums of arbitrary square roots)."""
+    ``f`` keys here: Theta* costs are sums of arbitrary square roots); the waypoints are the
+    parent chain, read by :func:`extract_path`."""
     opk = np.int64(2 * gen) << 32
     clk = np.int64(2 * gen + 1) << 32
     cap = hf.shape[0]
@@ -795,9 +898,8 @@ def theta_star_kernel(occ, H, W, start, goal, weight, los_mode, g, sp, gen, hf, 
             size = _relax_theta(cur - W - 1, r - 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, W, los_mode, g,
                                 sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
     if status == STATUS_FOUND:
-        cells, pts = _extract(sp, start, goal, W, ox, oy, res)
-        return status, g[goal], expansions, cells, pts
-    return status, np.inf, expansions, np.empty((0, 2), np.int64), np.empty((0, 2), np.float64)
+        return status, g[goal], expansions
+    return status, np.inf, expansions
 
 
 # -------------------------------------------------------- geodesic Dijkstra

@@ -90,7 +90,7 @@ class PlanResult:
 class _Workspace:
     """Search buffers for grids of ``n`` cells, reused across calls (see ``_kernels``)."""
 
-    __slots__ = ("n", "g", "sp", "hk", "hn", "hf", "hg", "gen")
+    __slots__ = ("n", "g", "sp", "hk", "hn", "hf", "hg", "gen", "dirs")
 
     def __init__(self, n: int) -> None:
         self.n = n
@@ -102,6 +102,7 @@ class _Workspace:
         self.hf = np.empty(0, np.float64)  # Theta* heap, allocated on first use
         self.hg = np.empty(0, np.float64)
         self.gen = 0
+        self.dirs = np.empty((8, 2), np.int64)  # jump point search scratch
 
     def next_gen(self) -> int:
         self.gen += 1
@@ -290,20 +291,30 @@ def astar(grid: OccupancyGrid, start, goal, *, heuristic: str = "euclidean", wei
     occ = _flat_occ(grid)
     ox, oy = grid.origin
     res = grid.resolution
+    s_node, g_node = sr * wd + sc, gr * wd + gc
     while True:
         if jump_points:
             rb, cb = _bitsets(grid, occ)
-            status, length, exp, cells, pts = K.jps_kernel(
-                occ, rb, cb, h, wd, sr * wd + sc, gr * wd + gc, hmode, w, ws.g, ws.sp, ws.next_gen(), ws.hk,
-                ws.hn, fscale, tb, tscale, ox, oy, res)
+            status, length, exp = K.jps_kernel(
+                occ, rb, cb, h, wd, s_node, g_node, hmode, w, ws.g, ws.sp, ws.next_gen(), ws.hk, ws.hn,
+                fscale, tb, tscale, ws.dirs)
         else:
-            status, length, exp, cells, pts = K.astar_kernel(
-                occ, h, wd, sr * wd + sc, gr * wd + gc, hmode, w, bool(corner_cutting), ws.g, ws.sp,
-                ws.next_gen(), ws.hk, ws.hn, fscale, tb, tscale, ox, oy, res)
+            status, length, exp = K.astar_kernel(
+                occ, h, wd, s_node, g_node, hmode, w, bool(corner_cutting), ws.g, ws.sp, ws.next_gen(), ws.hk,
+                ws.hn, fscale, tb, tscale)
         if status != K.STATUS_HEAP_FULL:
             break
         ws.grow_heap()
+    cells, pts = _path(status, ws, s_node, g_node, wd, ox, oy, res, jump_points)
     return PlanResult(status == K.STATUS_FOUND, cells, pts, float(length) * res, int(exp), [], "astar")
+
+
+def _path(status, ws, s_node, g_node, wd, ox, oy, res, jumps=False):
+    """Cells and world points of a search's path, read from the parent links (empty if not found)."""
+    if status != K.STATUS_FOUND:
+        return np.empty((0, 2), np.int64), np.empty((0, 2), np.float64)
+    extract = K.extract_jump_path if jumps else K.extract_path
+    return extract(ws.sp, s_node, g_node, wd, ox, oy, res)
 
 
 # ------------------------------------------------------------- line of sight
@@ -430,13 +441,15 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
     ox, oy = grid.origin
     res = grid.resolution
     grow = False
+    s_node, g_node = sr * wd + sc, gr * wd + gc
     while True:
         hf, hg, hn = ws.theta_heap(grow)
-        status, length, exp, cells, pts = K.theta_star_kernel(
-            occ, h, wd, sr * wd + sc, gr * wd + gc, w, m, ws.g, ws.sp, ws.next_gen(), hf, hg, hn, ox, oy, res)
+        status, length, exp = K.theta_star_kernel(
+            occ, h, wd, s_node, g_node, w, m, ws.g, ws.sp, ws.next_gen(), hf, hg, hn)
         if status != K.STATUS_HEAP_FULL:
             break
         grow = True
+    cells, pts = _path(status, ws, s_node, g_node, wd, ox, oy, res)
     return PlanResult(status == K.STATUS_FOUND, cells, pts, float(length) * res, int(exp), [], "theta_star")
 
 

@@ -605,6 +605,12 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit("--n-envs must be positive")
     if args.dagger_iters > 0 and args.bc_steps <= 0:
         raise SystemExit("--dagger-iters needs --bc-steps (the first round's data)")
+    if args.dagger_iters > 0 and not 0 < args.dagger_episodes <= 1000:
+        raise SystemExit(
+            f"--dagger-episodes must be in 1..1000 (1000 seeds per round), got {args.dagger_episodes}"
+        )
+    if not 0.0 <= args.dagger_beta <= 1.0:
+        raise SystemExit(f"--dagger-beta must be in [0, 1], got {args.dagger_beta}")
 
     import torch
     from stable_baselines3 import PPO, SAC
@@ -835,7 +841,7 @@ def dagger_lines(rounds) -> list[str]:
     if not rounds:
         return []
     lines = [
-        f"DAgger: {len(rounds)} rounds (seeds {DAGGER_SEED_BASE}+1000*round+k); after each, the policy "
+        f"DAgger: {len(rounds)} rounds (seeds {DAGGER_SEED_BASE}+1000*(round-1)+k); after each, the policy "
         f"alone on the periodic-evaluation seeds:",
         "  round    beta  dataset steps  eval success  rollout outcomes",
     ]

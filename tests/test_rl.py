@@ -495,6 +495,11 @@ def test_dagger_labels_are_the_teachers_actions_and_beta_picks_who_drives(tmp_pa
     # the CLI: DAgger rounds need the BC data, run after it and are recorded per round
     with pytest.raises(SystemExit, match="--dagger-iters needs --bc-steps"):
         train.main(["--timesteps", "64", "--out", str(tmp_path / "x"), "--dagger-iters", "1"])
+    bad = ["--out", str(tmp_path / "x"), "--bc-steps", "9", "--dagger-iters", "1"]
+    with pytest.raises(SystemExit, match="--dagger-beta must be in"):
+        train.main(bad + ["--dagger-beta", "2"])
+    with pytest.raises(SystemExit, match="--dagger-episodes must be in"):
+        train.main(bad + ["--dagger-episodes", "0"])
     outdir = tmp_path / "dagger"
     argv = ["--algo", "ppo", "--timesteps", "64", "--n-envs", "1", "--humans", "0", "--out", str(outdir),
             "--n-steps", "64", "--batch-size", "64", "--n-epochs", "1", "--eval-freq", "0",

@@ -356,6 +356,15 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _discounted_returns(rewards, gamma: float) -> list[float]:
+    """``G_t = r_t + gamma * G_{t+1}`` for every step of one episode."""
+    g, rets = 0.0, []
+    for r in reversed(rewards):
+        g = r + gamma * g
+        rets.append(g)
+    return rets[::-1]
+
+
 def collect_teacher(env_id, config, subgoal, steps: int, teacher: str = "improved_astar", gamma=0.99,
                     teacher_params: dict | None = None):
     """Observations (the policy's view), teacher actions and discounted returns of the teacher's successful
@@ -388,11 +397,7 @@ def collect_teacher(env_id, config, subgoal, steps: int, teacher: str = "improve
             outcomes[str(info.get("outcome"))] += 1
             if not info.get("is_success", False):
                 continue
-            g, rets = 0.0, []
-            for r in reversed(ep_rew):
-                g = r + gamma * g
-                rets.append(g)
-            keep_ret.extend(reversed(rets))
+            keep_ret.extend(_discounted_returns(ep_rew, gamma))
             keep_act.extend(ep_act)
             ep_rewards.append(ep_rew)
             for o in ep_obs:
@@ -442,11 +447,7 @@ def dagger_rollouts(model, venv_n, env_id, config, subgoal, episodes: int, seed_
                 if terminated or truncated:
                     break
             outcomes[str(info.get("outcome"))] += 1
-            g, rets = 0.0, []
-            for r in reversed(ep_rew):
-                g = r + gamma * g
-                rets.append(g)
-            keep_ret.extend(reversed(rets))
+            keep_ret.extend(_discounted_returns(ep_rew, gamma))
             ep_rewards.append(ep_rew)
     finally:
         env.close()
@@ -511,7 +512,8 @@ def behaviour_clone(model, venv_n, obs, actions, returns, ep_rewards, epochs: in
     return losses
 
 
-def run_dagger(model, venv_n, args, train_config, eval_config, subgoal, obs, act, ret, ep_rewards):
+def run_dagger(model, venv_n, args, train_config, eval_config, subgoal, obs, act, ret, ep_rewards,
+               teacher_params=None):
     """``--dagger-iters`` rounds of :func:`dagger_rollouts`, each refitting on the aggregate; returns a
     per-round record."""
     rounds = []
@@ -524,8 +526,7 @@ def run_dagger(model, venv_n, args, train_config, eval_config, subgoal, obs, act
             beta = float(args.dagger_beta) ** (i + 1)
             o, a, r, er, outcomes = dagger_rollouts(
                 model, venv_n, args.env_id, train_config, subgoal, args.dagger_episodes,
-                DAGGER_SEED_BASE + 1000 * i, beta, args.bc_teacher, args.gamma, rng,
-                parse_config_items(args.bc_teacher_param),
+                DAGGER_SEED_BASE + 1000 * i, beta, args.bc_teacher, args.gamma, rng, teacher_params,
             )
             obs = {k: np.concatenate([obs[k], o[k]]) for k in obs}
             act = np.concatenate([act, a])
@@ -735,22 +736,23 @@ def main(argv: list[str] | None = None) -> int:
         if args.algo != "ppo" or args.init_from:
             raise SystemExit("--bc-steps needs --algo ppo and no --init-from")
         t_bc = time.perf_counter()
+        teacher_params = parse_config_items(args.bc_teacher_param)
         bobs, bact, bret, brews, bstats = collect_teacher(
-            args.env_id, train_config, subgoal, args.bc_steps, args.bc_teacher, args.gamma,
-            parse_config_items(args.bc_teacher_param),
+            args.env_id, train_config, subgoal, args.bc_steps, args.bc_teacher, args.gamma, teacher_params
         )
         loss_pi, loss_v = behaviour_clone(model, venv_n, bobs, bact, bret, brews, args.bc_epochs, args.seed)
         import torch as _torch
 
         with _torch.no_grad():
             model.policy.log_std.fill_(float(args.bc_log_std))
-        bc_record = {**bstats, "teacher_params": parse_config_items(args.bc_teacher_param),
+        bc_record = {**bstats, "teacher_params": teacher_params,
                      "epochs": args.bc_epochs, "loss_pi": loss_pi, "loss_v": loss_v,
                      "log_std": args.bc_log_std, "wall_s": round(time.perf_counter() - t_bc, 1)}
         print(f"[bc] {json.dumps(bc_record)}", file=sys.stderr)
         if args.dagger_iters > 0:
             bc_record["dagger"] = run_dagger(
-                model, venv_n, args, train_config, eval_config, subgoal, bobs, bact, bret, brews
+                model, venv_n, args, train_config, eval_config, subgoal, bobs, bact, bret, brews,
+                teacher_params,
             )
             with _torch.no_grad():
                 model.policy.log_std.fill_(float(args.bc_log_std))

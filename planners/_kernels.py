@@ -13,20 +13,22 @@ Conventions shared by the kernels:
   (float64) and ``sp`` (int64) packing a generation stamp in the high 32 bits and the
   parent node in the low 32 bits; stamp ``2*gen`` = open with a valid ``g``,
   ``2*gen + 1`` = closed, anything else = unseen in this search;
-* the open list is a custom min-heap with lazy deletion (duplicates are skipped when
-  popped closed): 4-ary for A* (plus one held node, see :func:`astar_kernel`), binary
-  elsewhere. When it would overflow its preallocated capacity the kernel returns status
-  ``-1`` and the caller retries with a doubled heap (rare);
+* the open list has lazy deletion (duplicates are skipped when popped closed). A* with
+  weight <= 1 uses a bucket queue (see :func:`astar_kernel`); weighted A*, jump point
+  search, Theta* and Dijkstra use binary min-heaps. When an open list would overflow its
+  preallocated capacity the kernel returns status ``-1`` and the caller retries with doubled
+  buffers (rare);
 * the search kernels allocate nothing and are compiled without numba's runtime
   (``_nrt=False``); the Python layer reads the path out of ``sp`` afterwards.
 
-A* heap keys (one int64 per entry): ``f = g + h`` (paper Eq. 1) rounded to a multiple of
-``1 / fscale`` (2**-20 cells unless the grid is enormous) in the high bits, and a coarse
+Heap keys of weighted A* and jump point search (one int64 per entry): ``f = g + h`` (paper
+Eq. 1) rounded to a multiple of ``1 / fscale`` (2**-20 cells unless the grid is enormous) in
+the high bits, and a coarse
 ``g`` in the low ``tb`` bits inverted, so that among equal ``f`` the node with the LARGER
 ``g`` (the deeper one) is expanded first; remaining ties follow the heap's fixed operation
 order, so every search is deterministic. The rounding only merges f values closer than
 about 1e-6 cells: two different path costs ``a + b*sqrt(2)`` on a grid differ by far more
-(``|p - q*sqrt(2)| > 1/(3q)`` for integers, with q bounded by the path size), so A* stays
+(``|p - q*sqrt(2)| > 1/(3q)`` for integers, with q bounded by the path size), so JPS stays
 exact, while float noise in sums of 1 and sqrt(2) can no longer split genuine ties.
 """
 
@@ -98,54 +100,28 @@ def _pop(hk, hn, size):
     return size
 
 
-@njit(inline="always")
-def _push4(hk, hn, size, key, node):
-    """Insert ``(key, node)`` into the 4-ary min-heap ``hk``/``hn`` (A*). Returns the new size."""
-    i = size
-    while i > 0:
-        p = (i - 1) >> 2
-        pk = hk[p]
-        if pk <= key:
-            break
-        hk[i] = pk
-        hn[i] = hn[p]
-        i = p
-    hk[i] = key
-    hn[i] = node
-    return size + 1
+# ------------------------------------------------------------ bucket queue
+# The A* open list for weight <= 1 (see astar_kernel). Entry e holds a node (bn[e]) and the next
+# entry of its bucket (bx[e]); freed entries go on a free list, so the pool never needs more entries
+# than are queued at once. A bucket is a LIFO stack; heads[s] is its top entry (-1: empty).
+BUCKET_QUANTUM = 16.0  # buckets per cell of f: entries whose f agree within 1/16 cell share a bucket
+N_BUCKETS = 64  # circular window of 4 cells of f; one expansion raises f by at most 2*sqrt(2) < 4
 
 
 @njit(inline="always")
-def _pop4(hk, hn, size):
-    """Remove the root of the 4-ary heap (read ``hn[0]`` first). Returns the new size."""
-    size -= 1
-    if size <= 0:
-        return 0
-    key = hk[size]
-    node = hn[size]
-    i = 0
-    while True:
-        c = 4 * i + 1
-        if c >= size:
-            break
-        m = c
-        mk = hk[c]
-        e = c + 4
-        if e > size:
-            e = size
-        for j in range(c + 1, e):
-            kj = hk[j]
-            if kj < mk:
-                mk = kj
-                m = j
-        if key <= mk:
-            break
-        hk[i] = mk
-        hn[i] = hn[m]
-        i = m
-    hk[i] = key
-    hn[i] = node
-    return size
+def _bucket_push(heads, bn, bx, free, top, b, node):
+    """Queue ``node`` in absolute bucket ``b``. Returns the new ``(free, top)`` of the entry pool."""
+    if free >= 0:
+        e = free
+        free = np.int64(bx[e])
+    else:
+        e = top
+        top += 1
+    bn[e] = node
+    s = b & (heads.shape[0] - 1)
+    bx[e] = heads[s]
+    heads[s] = e
+    return free, top
 
 
 @njit(inline="always")
@@ -361,103 +337,177 @@ def extract_path(sp, start, goal, W, ox, oy, res):
 
 
 @njit(inline="always")
-def _relax_hold(nb, nr, nc, ng, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb, tmask, tscale,
-                hk, hn, size, bkey, bnode):
-    """:func:`_relax`, except that the best (smallest-key) neighbour of this expansion is held back in
-    ``(bkey, bnode)`` instead of being pushed; the one it displaces goes to the heap."""
-    st = sp[nb] & HIGH
-    if st == clk:
-        return size, bkey, bnode
-    if st == opk and ng + G_EPS >= g[nb]:
-        return size, bkey, bnode
-    g[nb] = ng
-    sp[nb] = opk | cur
-    f = ng + _heuristic(nr, nc, gr, gc, hmode, weight)  # Eq. 1: f = g + h
-    t = np.int64(ng * tscale)
+def _key(gv, f, fscale, tb, tmask, tscale):
+    """The int64 order key of a node with cost-to-come ``gv`` and ``f = gv + h`` (see the module notes)."""
+    t = np.int64(gv * tscale)
     if t > tmask:
         t = tmask
-    key = (np.int64(f * fscale + 0.5) << tb) | (tmask - t)
-    if bnode < 0:
-        return size, key, nb
-    if key < bkey:
-        return _push4(hk, hn, size, bkey, bnode), key, nb
-    return _push4(hk, hn, size, key, nb), bkey, bnode
+    return (np.int64(f * fscale + 0.5) << tb) | (tmask - t)
+
+
+@njit(inline="always")
+def _relax_bucket(nb, nr, nc, ng, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode, weight, qs, curb, gbest,
+                  heads, bn, bx, size, free, top):
+    """:func:`_relax` for the bucket queue: a closed node reached with a smaller ``g`` is reopened, and
+    a node whose ``f`` cannot beat the best goal cost found so far is not queued. Reached with an equal
+    ``g`` (within ``G_EPS``), it takes ``cur`` as its parent if ``cur``'s key ``kcur`` is smaller than
+    its parent's (``kk``, the keys nodes were expanded with): the parent is then the optimal one that
+    exact key order would have expanded first, so the path does not depend on the order inside a
+    bucket."""
+    st = sp[nb] & HIGH
+    if st == opk or st == clk:
+        gn = g[nb]
+        if ng + G_EPS >= gn:
+            if ng - G_EPS <= gn and kcur < kk[sp[nb] & LOW]:
+                sp[nb] = st | cur
+            return size, free, top
+    f = ng + _heuristic(nr, nc, gr, gc, hmode, weight)  # Eq. 1: f = g + h
+    if f >= gbest - G_EPS:
+        return size, free, top
+    g[nb] = ng
+    sp[nb] = opk | cur
+    b = np.int64(f * qs)
+    if b < curb:  # only float noise: f never falls below the bucket being expanded
+        b = curb
+    free, top = _bucket_push(heads, bn, bx, free, top, b, nb)
+    return size + 1, free, top
+
+
+@njit(inline="always")
+def _relax_any(bucketed, nb, nr, nc, ng, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode, weight, qs, curb,
+               gbest, heads, bx, fscale, tb, tmask, tscale, hk, hn, size, free, top):
+    if bucketed:
+        return _relax_bucket(nb, nr, nc, ng, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode, weight, qs, curb,
+                             gbest, heads, hn, bx, size, free, top)
+    return (_relax(nb, nr, nc, ng, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, tb, tmask, tscale,
+                   hk, hn, size), free, top)
 
 
 @njit(cache=True, _nrt=False)
-def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, hk, hn, fscale, tb, tscale):
+def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, kk, gen, hk, hn, bx, heads, qs,
+                 fscale, tb, tscale):
     """8-connected A* (paper Section 2.1).
 
-    The open list is a 4-ary heap (lazy deletion, as above) plus one held node: of the neighbours an
-    expansion relaxes, the one with the smallest key is not pushed but kept aside, and expanded next
-    without touching the heap when its key is no larger than the heap's top -- which is the node a
-    push-all-then-pop A* would pop next (up to the order among exactly equal keys). Heading straight for
-    the goal through free space, most expansions take this short cut.
+    Two open lists, chosen by the caller:
+
+    * ``heads`` non-empty (weight <= 1, the exact case): a bucket queue. ``f`` is cut into buckets of
+      ``1 / qs`` cells; the lowest non-empty bucket is expanded, last in first out (the newest, usually
+      deepest, node first). With a consistent heuristic ``f`` never decreases along an edge and rises
+      by at most ``2 * sqrt(2)``, so a circular window of ``len(heads)`` buckets holds every queued
+      entry, and a push and a pop cost O(1) instead of a heap's O(log n). Inside a bucket the order is
+      not exact, so a node can be expanded before its best ``g`` is known; it is then reopened when
+      that ``g`` arrives. The search stops once the lowest bucket starts at or above the best goal
+      cost found, and nothing with ``f`` at or above that cost is queued or expanded: the result is
+      an optimal path, and the expanded set is the nodes with ``f < C*`` (which every A* with this
+      heuristic must expand) plus the few of the goal's bucket and the rare reopenings. Which of
+      several equally short paths is returned does not depend on the order inside a bucket: a node
+      reached again with an equal ``g`` takes the parent with the smaller expansion key (``kk``
+      holds the key each node was expanded with), i.e. the one an exact-order heap A* would have
+      expanded first -- the same paths as the heap kernel this replaced, except where keys tie
+      exactly (common with the octile heuristic, rare with the paper's Euclidean one).
+    * ``heads`` empty (weight > 1, bounded-suboptimal): the binary heap with the int64 keys described
+      above; a closed node stays closed and the first goal popped is returned.
+
+    ``hn`` holds the heap's nodes or the bucket entries' nodes, ``bx`` the entries' links; either
+    pool holds ``min(len(hn), len(bx))`` entries, and when full the kernel returns status ``-1``.
 
     Returns ``(status, length_cells, expansions)``; on success the caller reads the path out of the
     parent links with :func:`extract_path`. Compiled without numba's reference-counting runtime
     (``_nrt=False``: it allocates nothing): with it, the inlined helpers that take arrays paid an
-    atomic incref/decref pair per call, ~30 % of the search time."""
+    atomic incref/decref pair per call."""
     opk = np.int64(2 * gen) << 32
     clk = np.int64(2 * gen + 1) << 32
     tmask = (np.int64(1) << tb) - 1
     inv_w = 1.0 / W
-    cap = hk.shape[0]
+    cap = min(hn.shape[0], bx.shape[0])
+    nbk = heads.shape[0]
+    bucketed = nbk > 0
+    bmask = np.int64(nbk - 1)
     gr = goal // W
     gc = goal - gr * W
     g[start] = 0.0
     sp[start] = opk | start
-    size = 0
-    nxt = np.int64(start)
+    free = np.int64(-1)
+    top = np.int64(0)
+    curb = np.int64(0)
+    gbest = np.inf  # best goal cost found (bucket queue)
+    gstop = np.inf  # ... times qs: stop when the lowest bucket index reaches it
+    if bucketed:
+        for i in range(nbk):
+            heads[i] = -1
+        sr = start // W
+        curb = np.int64(_heuristic(sr, start - sr * W, gr, gc, hmode, weight) * qs)
+        free, top = _bucket_push(heads, hn, bx, free, top, curb, start)
+    else:
+        hk[0] = 0
+        hn[0] = start
+    size = 1
     expansions = 0
     status = STATUS_NOT_FOUND
-    while True:
-        if nxt >= 0:
-            cur = nxt
-            nxt = -1
-        elif size > 0:
-            cur = np.int64(hn[0])
-            size = _pop4(hk, hn, size)
+    while size > 0:
+        if bucketed:
+            s = curb & bmask
+            e = heads[s]
+            if e < 0:
+                curb += 1
+                continue
+            if curb >= gstop:
+                break  # every queued f is >= the best goal cost: it is optimal
+            heads[s] = bx[e]
+            cur = np.int64(hn[e])
+            bx[e] = free
+            free = np.int64(e)
+            size -= 1
         else:
-            break
+            cur = np.int64(hn[0])
+            size = _pop(hk, hn, size)
         v = sp[cur]
         if (v & HIGH) == clk:
             continue  # a stale duplicate (lazy deletion)
+        gcur = g[cur]
+        r = np.int64((cur + 0.5) * inv_w)  # exact: cur = r*W + c with 0 <= c < W
+        c = cur - r * W
+        kcur = np.int64(0)
+        if bucketed:
+            fcur = gcur + _heuristic(r, c, gr, gc, hmode, weight)
+            if fcur >= gbest - G_EPS:
+                continue  # queued before a goal cost this good was found: cannot improve it
+            kcur = _key(gcur, fcur, fscale, tb, tmask, tscale)
+            kk[cur] = kcur
         sp[cur] = (v & LOW) | clk
         expansions += 1
         if cur == goal:
             status = STATUS_FOUND
-            break
-        if size + 9 > cap:
+            if not bucketed:
+                break
+            gbest = gcur
+            gstop = gcur * qs
+            continue
+        if size + 8 > cap:
             status = STATUS_HEAP_FULL
             break
-        gcur = g[cur]
-        r = np.int64((cur + 0.5) * inv_w)  # exact: cur = r*W + c with 0 <= c < W
-        c = cur - r * W
         up = r + 1 < H and occ[cur + W] == 0
         dn = r > 0 and occ[cur - W] == 0
         rt = c + 1 < W and occ[cur + 1] == 0
         lt = c > 0 and occ[cur - 1] == 0
         gs = gcur + 1.0
         gd = gcur + SQRT2
-        bkey = np.int64(0)
-        bnode = np.int64(-1)
         if up:
-            size, bkey, bnode = _relax_hold(cur + W, r + 1, c, gs, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size, free, top = _relax_any(
+                bucketed, cur + W, r + 1, c, gs, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode,
+                weight, qs, curb, gbest, heads, bx, fscale, tb, tmask, tscale, hk, hn, size, free, top)
         if dn:
-            size, bkey, bnode = _relax_hold(cur - W, r - 1, c, gs, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size, free, top = _relax_any(
+                bucketed, cur - W, r - 1, c, gs, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode,
+                weight, qs, curb, gbest, heads, bx, fscale, tb, tmask, tscale, hk, hn, size, free, top)
         if rt:
-            size, bkey, bnode = _relax_hold(cur + 1, r, c + 1, gs, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size, free, top = _relax_any(
+                bucketed, cur + 1, r, c + 1, gs, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode,
+                weight, qs, curb, gbest, heads, bx, fscale, tb, tmask, tscale, hk, hn, size, free, top)
         if lt:
-            size, bkey, bnode = _relax_hold(cur - 1, r, c - 1, gs, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size, free, top = _relax_any(
+                bucketed, cur - 1, r, c - 1, gs, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode,
+                weight, qs, curb, gbest, heads, bx, fscale, tb, tmask, tscale, hk, hn, size, free, top)
         if corner_cut:
             # any diagonal move into a free cell
             ne = r + 1 < H and c + 1 < W and occ[cur + W + 1] == 0
@@ -471,26 +521,21 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, gen, 
             se = dn and rt and occ[cur - W + 1] == 0
             sw = dn and lt and occ[cur - W - 1] == 0
         if ne:
-            size, bkey, bnode = _relax_hold(cur + W + 1, r + 1, c + 1, gd, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size, free, top = _relax_any(
+                bucketed, cur + W + 1, r + 1, c + 1, gd, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode,
+                weight, qs, curb, gbest, heads, bx, fscale, tb, tmask, tscale, hk, hn, size, free, top)
         if nw:
-            size, bkey, bnode = _relax_hold(cur + W - 1, r + 1, c - 1, gd, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size, free, top = _relax_any(
+                bucketed, cur + W - 1, r + 1, c - 1, gd, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode,
+                weight, qs, curb, gbest, heads, bx, fscale, tb, tmask, tscale, hk, hn, size, free, top)
         if se:
-            size, bkey, bnode = _relax_hold(cur - W + 1, r - 1, c + 1, gd, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
+            size, free, top = _relax_any(
+                bucketed, cur - W + 1, r - 1, c + 1, gd, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode,
+                weight, qs, curb, gbest, heads, bx, fscale, tb, tmask, tscale, hk, hn, size, free, top)
         if sw:
-            size, bkey, bnode = _relax_hold(cur - W - 1, r - 1, c - 1, gd, cur, g, sp, opk, clk, gr, gc,
-                                            hmode, weight, fscale, tb, tmask, tscale, hk, hn, size, bkey,
-                                            bnode)
-        if bnode >= 0:
-            if size == 0 or bkey <= hk[0]:
-                nxt = bnode
-            else:
-                size = _push4(hk, hn, size, bkey, bnode)
+            size, free, top = _relax_any(
+                bucketed, cur - W - 1, r - 1, c - 1, gd, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode,
+                weight, qs, curb, gbest, heads, bx, fscale, tb, tmask, tscale, hk, hn, size, free, top)
     if status == STATUS_FOUND:
         return status, g[goal], expansions
     return status, np.inf, expansions

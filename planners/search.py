@@ -90,15 +90,19 @@ class PlanResult:
 class _Workspace:
     """Search buffers for grids of ``n`` cells, reused across calls (see ``_kernels``)."""
 
-    __slots__ = ("n", "g", "sp", "hk", "hn", "hf", "hg", "gen", "dirs")
+    __slots__ = ("n", "g", "sp", "kk", "hk", "hn", "bx", "heads", "no_heads", "hf", "hg", "gen", "dirs")
 
     def __init__(self, n: int) -> None:
         self.n = n
         self.g = np.empty(n, np.float64)
         self.sp = np.zeros(n, np.int64)  # generation stamp << 32 | parent
+        self.kk = np.empty(n, np.int64)  # A*: the key each node was expanded with
         cap = min(n + 16, 1 << 16)
         self.hk = np.empty(cap, np.int64)
         self.hn = np.empty(cap, np.int32)
+        self.bx = np.empty(cap, np.int32)  # A* bucket queue: entry links (entry nodes in hn)
+        self.heads = np.empty(K.N_BUCKETS, np.int32)  # ... and bucket tops
+        self.no_heads = np.empty(0, np.int32)  # weighted A*: no buckets, the heap
         self.hf = np.empty(0, np.float64)  # Theta* heap, allocated on first use
         self.hg = np.empty(0, np.float64)
         self.gen = 0
@@ -112,9 +116,10 @@ class _Workspace:
         return self.gen
 
     def grow_heap(self) -> None:
-        cap = 2 * self.hk.shape[0]
+        cap = 2 * min(self.hk.shape[0], self.hn.shape[0], self.bx.shape[0])
         self.hk = np.empty(cap, np.int64)
         self.hn = np.empty(cap, np.int32)
+        self.bx = np.empty(cap, np.int32)
 
     def theta_heap(self, grow: bool = False):
         cap = self.hf.shape[0]
@@ -249,6 +254,12 @@ def astar(grid: OccupancyGrid, start, goal, *, heuristic: str = "euclidean", wei
     consistent, so the path is optimal; with ``weight > 1`` it is weighted A* (no
     re-expansion of closed nodes, length within ``weight`` times the optimum).
 
+    Open list: for ``weight <= 1`` a bucket queue, which expands nodes in order of ``f``
+    to within 1/16 cell (and reopens the rare node so reached before its best ``g``), with
+    O(1) pushes and pops; it expands the nodes with ``f < C*``, which every A* with this
+    heuristic must expand, plus a handful. For ``weight > 1``, a binary heap in exact
+    ``f`` order.
+
     Args:
         grid: the occupancy grid.
         start, goal: cells ``(row, col)``.
@@ -268,7 +279,9 @@ def astar(grid: OccupancyGrid, start, goal, *, heuristic: str = "euclidean", wei
         :class:`PlanResult` with ``method="astar"``. No path: ``found=False``, empty
         ``(0, 2)`` arrays and ``length=inf``.
 
-    Ties in ``f`` go to the larger ``g`` (deeper node); the search is deterministic.
+    Among nodes whose ``f`` agree within 1/16 cell the newest queued (usually the deepest)
+    goes first; for ``weight > 1`` exact ties in ``f`` go to the larger ``g``. The search
+    is deterministic.
 
     Raises:
         ValueError: start/goal not a pair of integers, outside the grid, or occupied
@@ -299,9 +312,11 @@ def astar(grid: OccupancyGrid, start, goal, *, heuristic: str = "euclidean", wei
                 occ, rb, cb, h, wd, s_node, g_node, hmode, w, ws.g, ws.sp, ws.next_gen(), ws.hk, ws.hn,
                 fscale, tb, tscale, ws.dirs)
         else:
+            # weight <= 1: consistent heuristic, the bucket queue; above: the heap (see the kernel)
+            heads = ws.heads if w <= 1.0 else ws.no_heads
             status, length, exp = K.astar_kernel(
-                occ, h, wd, s_node, g_node, hmode, w, bool(corner_cutting), ws.g, ws.sp, ws.next_gen(), ws.hk,
-                ws.hn, fscale, tb, tscale)
+                occ, h, wd, s_node, g_node, hmode, w, bool(corner_cutting), ws.g, ws.sp, ws.kk, ws.next_gen(),
+                ws.hk, ws.hn, ws.bx, heads, K.BUCKET_QUANTUM, fscale, tb, tscale)
         if status != K.STATUS_HEAP_FULL:
             break
         ws.grow_heap()

@@ -230,6 +230,44 @@ def test_astar_length_equals_csgraph_dijkstra(problem, heuristic, corner_cutting
 
 
 @PROFILE
+@given(problems(max_side=48, densities=(0.0, 0.1, 0.2, 0.3)), st.sampled_from([1.0, 0.5, 0.0]))
+def test_astar_path_takes_the_parent_exact_f_order_expands_first(problem, weight):
+    """A*'s bucket open list orders ``f`` only to 1/16 cell, but among equally good parents a node keeps
+    the one an exact-order A* expands first, the smallest ``f``. Checked on every step of the path
+    against csgraph distances from the start: the predecessor is an optimal parent, and no optimal
+    parent that any A* must expand (``f < C*``) has a smaller ``f``."""
+    grid, start, goal = problem
+    occ = grid.occupied
+    h, w = occ.shape
+    res = astar(grid, start, goal, weight=weight)
+    dist = dijkstra(grid_graph(occ), indices=start[0] * w + start[1]).reshape(h, w)
+    assert res.found == bool(np.isfinite(dist[goal]))
+    if not res.found:
+        return
+    cstar = dist[goal]
+
+    def f(r, c):
+        return dist[r, c] + weight * math.hypot(r - goal[0], c - goal[1])
+
+    for (pr, pc), (nr, nc) in zip(res.cells[:-1].tolist(), res.cells[1:].tolist()):
+        step = SQRT2 if pr != nr and pc != nc else 1.0
+        assert dist[pr, pc] + step == pytest.approx(dist[nr, nc], abs=1e-9)
+        best = math.inf
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                qr, qc = nr + dr, nc + dc
+                if (dr, dc) == (0, 0) or not (0 <= qr < h and 0 <= qc < w) or occ[qr, qc]:
+                    continue
+                if dr and dc and (occ[qr, nc] or occ[nr, qc]):
+                    continue
+                cost = SQRT2 if dr and dc else 1.0
+                if abs(dist[qr, qc] + cost - dist[nr, nc]) < 1e-9 and f(qr, qc) < cstar - 1e-6:
+                    best = min(best, f(qr, qc))
+        if best < math.inf:
+            assert f(pr, pc) <= best + 1e-6, ((pr, pc), (nr, nc), f(pr, pc), best)
+
+
+@PROFILE
 @given(problems(max_side=16, densities=(0.1, 0.2, 0.3, 0.35)))
 def test_improved_paths_are_exactly_clear_and_shorter(problem):
     grid, start, goal = problem

@@ -383,14 +383,15 @@ def _relax_any(bucketed, nb, nr, nc, ng, cur, kcur, kk, g, sp, opk, clk, gr, gc,
                    hk, hn, size), free, top)
 
 
-@njit(cache=True, _nrt=False)
-def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, kk, gen, hk, hn, bx, heads, qs,
-                 fscale, tb, tscale):
+@njit(inline="always")
+def _astar_search(bucketed, occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, kk, gen, hk, hn, bx,
+                  heads, qs, fscale, tb, tscale):
     """8-connected A* (paper Section 2.1).
 
-    Two open lists, chosen by the caller:
+    Two open lists; :func:`astar_kernel` and :func:`wastar_kernel` compile this body with ``bucketed``
+    a constant, so neither pays for the other's branches:
 
-    * ``heads`` non-empty (weight <= 1, the exact case): a bucket queue. ``f`` is cut into buckets of
+    * ``bucketed`` (weight <= 1, the exact case): a bucket queue. ``f`` is cut into buckets of
       ``1 / qs`` cells; the lowest non-empty bucket is expanded, last in first out (the newest, usually
       deepest, node first). With a consistent heuristic ``f`` never decreases along an edge and rises
       by at most ``2 * sqrt(2)``, so a circular window of ``len(heads)`` buckets holds every queued
@@ -405,7 +406,7 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, kk, g
       holds the key each node was expanded with), i.e. the one an exact-order heap A* would have
       expanded first -- the same paths as the heap kernel this replaced, except where keys tie
       exactly (common with the octile heuristic, rare with the paper's Euclidean one).
-    * ``heads`` empty (weight > 1, bounded-suboptimal): the binary heap with the int64 keys described
+    * not ``bucketed`` (weight > 1, bounded-suboptimal): the binary heap with the int64 keys described
       above; a closed node stays closed and the first goal popped is returned.
 
     ``hn`` holds the heap's nodes or the bucket entries' nodes, ``bx`` the entries' links; either
@@ -421,7 +422,6 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, kk, g
     inv_w = 1.0 / W
     cap = min(hn.shape[0], bx.shape[0])
     nbk = heads.shape[0]
-    bucketed = nbk > 0
     bmask = np.int64(nbk - 1)
     gr = goal // W
     gc = goal - gr * W
@@ -539,6 +539,22 @@ def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, kk, g
     if status == STATUS_FOUND:
         return status, g[goal], expansions
     return status, np.inf, expansions
+
+
+@njit(cache=True, _nrt=False)
+def astar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, kk, gen, hk, hn, bx, heads, qs,
+                 fscale, tb, tscale):
+    """A* with the bucket open list (weight <= 1): :func:`_astar_search`."""
+    return _astar_search(True, occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, kk, gen, hk, hn, bx,
+                         heads, qs, fscale, tb, tscale)
+
+
+@njit(cache=True, _nrt=False)
+def wastar_kernel(occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, kk, gen, hk, hn, bx, heads, qs,
+                  fscale, tb, tscale):
+    """Weighted A* (weight > 1) on the binary heap: :func:`_astar_search`."""
+    return _astar_search(False, occ, H, W, start, goal, hmode, weight, corner_cut, g, sp, kk, gen, hk, hn,
+                         bx, heads, qs, fscale, tb, tscale)
 
 
 # ------------------------------------------------------ jump point search

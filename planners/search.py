@@ -90,7 +90,7 @@ class PlanResult:
 class _Workspace:
     """Search buffers for grids of ``n`` cells, reused across calls (see ``_kernels``)."""
 
-    __slots__ = ("n", "g", "sp", "kk", "hk", "hn", "bx", "heads", "no_heads", "hf", "hg", "gen", "dirs")
+    __slots__ = ("n", "g", "sp", "kk", "hk", "hn", "bx", "heads", "hf", "hg", "gen", "dirs")
 
     def __init__(self, n: int) -> None:
         self.n = n
@@ -102,7 +102,6 @@ class _Workspace:
         self.hn = np.empty(cap, np.int32)
         self.bx = np.empty(cap, np.int32)  # A* bucket queue: entry links (entry nodes in hn)
         self.heads = np.empty(K.N_BUCKETS, np.int32)  # ... and bucket tops
-        self.no_heads = np.empty(0, np.int32)  # weighted A*: no buckets, the heap
         self.hf = np.empty(0, np.float64)  # Theta* heap, allocated on first use
         self.hg = np.empty(0, np.float64)
         self.gen = 0
@@ -312,11 +311,11 @@ def astar(grid: OccupancyGrid, start, goal, *, heuristic: str = "euclidean", wei
                 occ, rb, cb, h, wd, s_node, g_node, hmode, w, ws.g, ws.sp, ws.next_gen(), ws.hk, ws.hn,
                 fscale, tb, tscale, ws.dirs)
         else:
-            # weight <= 1: consistent heuristic, the bucket queue; above: the heap (see the kernel)
-            heads = ws.heads if w <= 1.0 else ws.no_heads
-            status, length, exp = K.astar_kernel(
+            # weight <= 1: consistent heuristic, the bucket queue; above: the heap (see the kernels)
+            kernel = K.astar_kernel if w <= 1.0 else K.wastar_kernel
+            status, length, exp = kernel(
                 occ, h, wd, s_node, g_node, hmode, w, bool(corner_cutting), ws.g, ws.sp, ws.kk, ws.next_gen(),
-                ws.hk, ws.hn, ws.bx, heads, K.BUCKET_QUANTUM, fscale, tb, tscale)
+                ws.hk, ws.hn, ws.bx, ws.heads, K.BUCKET_QUANTUM, fscale, tb, tscale)
         if status != K.STATUS_HEAP_FULL:
             break
         ws.grow_heap()

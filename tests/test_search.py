@@ -124,14 +124,23 @@ def test_buffers_reused_across_grids_and_heap_growth():
     # a tiny heap forces the overflow-and-retry path; the answer must not change
     big = OccupancyGrid.from_array(np.zeros((60, 60), bool))
     ref = astar(big, (0, 0), (59, 59), weight=0.0)
+    w_ref = astar(big, (0, 0), (59, 59), weight=2.0)  # weighted A*: the heap kernel
     th_ref = theta_star(big, (0, 0), (59, 59))
     ws = S._workspace(60 * 60)
-    ws.hk = np.empty(16, np.int64)
-    ws.hn = np.empty(16, np.int32)
+
+    def shrink():
+        ws.hk = np.empty(16, np.int64)
+        ws.hn = np.empty(16, np.int32)
+        ws.bx = np.empty(16, np.int32)
+
+    shrink()
     ws.hf = np.empty(16)
     ws.hg = np.empty(16)
     again = astar(big, (0, 0), (59, 59), weight=0.0)
     assert ws.hk.shape[0] > 16 and again.length == ref.length and np.array_equal(again.cells, ref.cells)
+    shrink()
+    w_again = astar(big, (0, 0), (59, 59), weight=2.0)
+    assert ws.hk.shape[0] > 16 and np.array_equal(w_again.cells, w_ref.cells)
     th = theta_star(big, (0, 0), (59, 59))
     assert th.length == th_ref.length
 

@@ -21,15 +21,15 @@ Conventions shared by the kernels:
 * the search kernels allocate nothing and are compiled without numba's runtime
   (``_nrt=False``); the Python layer reads the path out of ``sp`` afterwards.
 
-Heap keys of weighted A* and jump point search (one int64 per entry): ``f = g + h`` (paper
-Eq. 1) rounded to a multiple of ``1 / fscale`` (2**-20 cells unless the grid is enormous) in
-the high bits, and a coarse
-``g`` in the low ``tb`` bits inverted, so that among equal ``f`` the node with the LARGER
-``g`` (the deeper one) is expanded first; remaining ties follow the heap's fixed operation
-order, so every search is deterministic. The rounding only merges f values closer than
-about 1e-6 cells: two different path costs ``a + b*sqrt(2)`` on a grid differ by far more
-(``|p - q*sqrt(2)| > 1/(3q)`` for integers, with q bounded by the path size), so JPS stays
-exact, while float noise in sums of 1 and sqrt(2) can no longer split genuine ties.
+Order keys (one int64; the heap keys of weighted A* and jump point search, and what the
+bucket A* compares to choose among equally good parents): ``f = g + h`` (paper Eq. 1) rounded
+to a multiple of ``1 / fscale`` (2**-20 cells unless the grid is enormous) in the high bits,
+and a coarse ``g`` in the low ``tb`` bits inverted, so that among equal ``f`` the node with the
+LARGER ``g`` (the deeper one) comes first; remaining ties follow the fixed operation order, so
+every search is deterministic. The rounding only merges f values closer than about 1e-6
+cells: two different path costs ``a + b*sqrt(2)`` on a grid differ by far more
+(``|p - q*sqrt(2)| > 1/(3q)`` for integers, with q bounded by the path size), so the search
+stays exact, while float noise in sums of 1 and sqrt(2) can no longer split genuine ties.
 """
 
 from __future__ import annotations

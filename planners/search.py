@@ -253,11 +253,12 @@ def astar(grid: OccupancyGrid, start, goal, *, heuristic: str = "euclidean", wei
     consistent, so the path is optimal; with ``weight > 1`` it is weighted A* (no
     re-expansion of closed nodes, length within ``weight`` times the optimum).
 
-    Open list: for ``weight <= 1`` a bucket queue, which expands nodes in order of ``f``
-    to within 1/16 cell (and reopens the rare node so reached before its best ``g``), with
-    O(1) pushes and pops; it expands the nodes with ``f < C*``, which every A* with this
-    heuristic must expand, plus a handful. For ``weight > 1``, a binary heap in exact
-    ``f`` order.
+    Open list: with ``weight <= 1`` nodes are queued in buckets of ``f`` 1/16 cell wide
+    (O(1) per push and pop, where a heap pays O(log n)); a node expanded before its best
+    ``g`` is known is reopened, and the search stops only when no queued ``f`` is below the
+    best goal cost, so the length stays optimal. Among equally short parents a node keeps
+    the one exact ``f`` order expands first, so the path is the one a heap-ordered A* finds
+    (up to exactly equal keys). ``weight > 1`` uses a binary heap.
 
     Args:
         grid: the occupancy grid.
@@ -278,9 +279,8 @@ def astar(grid: OccupancyGrid, start, goal, *, heuristic: str = "euclidean", wei
         :class:`PlanResult` with ``method="astar"``. No path: ``found=False``, empty
         ``(0, 2)`` arrays and ``length=inf``.
 
-    Among nodes whose ``f`` agree within 1/16 cell the newest queued (usually the deepest)
-    goes first; for ``weight > 1`` exact ties in ``f`` go to the larger ``g``. The search
-    is deterministic.
+    Exact ties in ``f`` go to the larger ``g`` (the deeper node). The search is
+    deterministic: the same grid and cells always give the same path.
 
     Raises:
         ValueError: start/goal not a pair of integers, outside the grid, or occupied

@@ -22,7 +22,8 @@ AcrosstheCape whose file rounds them). Problems are spread evenly over each ``.s
 hits them alike. Times are wall-clock ``perf_counter`` around the public call (Python
 overhead included), best of ``--repeats``.
 
-Then on a 400 x 280 grid with ~20 % random rectangles: one A* search, ``loop_optimize`` on the
+Then on a 400 x 280 grid with ~20 % random rectangles: one A* search (and pyastar2d's on the same
+problems, for a ratio that does not depend on the machine's speed), ``loop_optimize`` on the
 corner-to-corner A* paths, the whole improved plan; and the first plan in a fresh process
 (subprocess, numba cache warm), next to the floor numba itself sets there (the first call of
 any cached kernel initialises numba's compiler context).
@@ -227,13 +228,20 @@ def bench_lab(args) -> None:
           "problems each; times in ms")
     keys = ("A* octile", "A* euclid (paper)", "JPS octile")
     kw = ({"heuristic": "octile"}, {}, {"heuristic": "octile", "jump_points": True})
+    import pyastar2d
+
     t = {k: [] for k in keys}
     t_loop, t_plan, nodes = {k: [] for k in keys}, {k: [] for k in keys}, []
+    t_pya = []
     for seed in range(3):
         grid = rect_grid(seed)
         h, w = grid.shape
+        weights = np.where(grid.occupied, np.inf, 1.0).astype(np.float32)
         for s, g in (((0, 0), (h - 1, w - 1)), ((h - 1, w - 1), (0, 0)), ((0, w - 1), (h - 1, 0)),
                      ((h - 1, 0), (0, w - 1))):
+            pya = best_of(lambda s=s, g=g, w=weights: pyastar2d.astar_path(w, s, g, allow_diagonal=True),
+                          args.repeats)
+            t_pya.append(pya[0])
             lengths = []
             for key, opts in zip(keys, kw):
                 dt, r = best_of(lambda s=s, g=g, grid=grid, opts=opts: astar(grid, s, g, **opts),
@@ -253,6 +261,9 @@ def bench_lab(args) -> None:
         print(f"  {key:<20} {med(t[key]) * 1e3:>8.3f} {max(t[key]) * 1e3:>9.3f} "
               f"{med(t_loop[key]) * 1e3:>8.3f} {max(t_loop[key]) * 1e3:>9.3f} "
               f"{med(t_plan[key]) * 1e3:>8.3f} {max(t_plan[key]) * 1e3:>9.3f}")
+    print(f"  {'pyastar2d (peer)':<20} {med(t_pya) * 1e3:>8.3f} {max(t_pya) * 1e3:>9.3f}")
+    print("  A* / pyastar2d, ratio of the medians: " + ", ".join(
+        f"{key} {med(t[key]) / med(t_pya):.2f}" for key in keys))
     print(f"  (loop_optimize input -> layers, node counts, e.g. {nodes[0][0]} -> {nodes[0][1]}, "
           f"{nodes[1][0]} -> {nodes[1][1]})")
 

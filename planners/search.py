@@ -115,10 +115,14 @@ class _Workspace:
         return self.gen
 
     def grow_heap(self) -> None:
+        """Double the smallest of the A* pools; never shrink one (Theta* sizes ``hn`` with ``hf``)."""
         cap = 2 * min(self.hk.shape[0], self.hn.shape[0], self.bx.shape[0])
-        self.hk = np.empty(cap, np.int64)
-        self.hn = np.empty(cap, np.int32)
-        self.bx = np.empty(cap, np.int32)
+        if self.hk.shape[0] < cap:
+            self.hk = np.empty(cap, np.int64)
+        if self.hn.shape[0] < cap:
+            self.hn = np.empty(cap, np.int32)
+        if self.bx.shape[0] < cap:
+            self.bx = np.empty(cap, np.int32)
 
     def theta_heap(self, grow: bool = False):
         cap = self.hf.shape[0]

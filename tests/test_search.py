@@ -143,6 +143,14 @@ def test_buffers_reused_across_grids_and_heap_growth():
     assert ws.hk.shape[0] > 16 and np.array_equal(w_again.cells, w_ref.cells)
     th = theta_star(big, (0, 0), (59, 59))
     assert th.length == th_ref.length
+    # Theta* sizes its heap (hf, hg) and the shared node array hn together; an A* retry that grows its
+    # smaller entry-link pool must not shrink hn under Theta*'s heap
+    ws.hf, ws.hg = np.empty(4096), np.empty(4096)
+    ws.hk, ws.hn = np.empty(4096, np.int64), np.empty(4096, np.int32)
+    ws.bx = np.empty(16, np.int32)
+    again = astar(big, (0, 0), (59, 59), weight=0.0)
+    assert again.length == ref.length and ws.bx.shape[0] > 16 and ws.hn.shape[0] >= ws.hf.shape[0]
+    assert theta_star(big, (0, 0), (59, 59)).length == th_ref.length
 
 
 @pytest.mark.parametrize(

@@ -376,6 +376,7 @@ def _relax_bucket(nb, nr, nc, ng, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode,
 @njit(inline="always")
 def _relax_any(bucketed, nb, nr, nc, ng, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode, weight, qs, curb,
                gbest, heads, bx, fscale, tb, tmask, tscale, hk, hn, size, free, top):
+    """One edge of an A* expansion into whichever open list ``bucketed`` (a compile-time constant) picks."""
     if bucketed:
         return _relax_bucket(nb, nr, nc, ng, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode, weight, qs, curb,
                              gbest, heads, hn, bx, size, free, top)

@@ -365,6 +365,35 @@ def _discounted_returns(rewards, gamma: float) -> list[float]:
     return rets[::-1]
 
 
+def _teacher_view(obs) -> dict:
+    """What the teacher agent sees: the env observation without the policy's sub-goal."""
+    return {k: v for k, v in obs.items() if k != "subgoal"}
+
+
+def _labelled_episode(env, agent, seed: int, execute):
+    """One episode seeded ``seed`` in which the teacher ``agent`` labels every state with its action.
+    ``execute(obs, action, label)`` returns the action stepped (``action`` is the teacher's own, ``label``
+    the same clipped to [-1, 1]). Returns (observations, labels, rewards, last info)."""
+    obs, info = env.reset(seed=seed)
+    agent.reset(_teacher_view(obs), info)
+    ep_obs, labels, rewards = [], [], []
+    while True:
+        a = agent.act(_teacher_view(obs), info)
+        label = np.clip(a, -1.0, 1.0)
+        ep_obs.append(obs)
+        labels.append(label)
+        obs, r, terminated, truncated, info = env.step(execute(ep_obs[-1], a, label))
+        rewards.append(float(r))
+        if terminated or truncated:
+            return ep_obs, labels, rewards, info
+
+
+def _append_obs(keep_obs: dict, ep_obs) -> None:
+    for o in ep_obs:
+        for key, v in o.items():
+            keep_obs.setdefault(key, []).append(np.asarray(v, np.float32))
+
+
 def collect_teacher(env_id, config, subgoal, steps: int, teacher: str = "improved_astar", gamma=0.99,
                     teacher_params: dict | None = None):
     """Observations (the policy's view), teacher actions and discounted returns of the teacher's successful
@@ -382,27 +411,16 @@ def collect_teacher(env_id, config, subgoal, steps: int, teacher: str = "improve
         while n < steps:
             if k >= max(20, steps // 10):
                 break
-            obs, info = env.reset(seed=BC_SEED_BASE + k)
+            ep_obs, ep_act, ep_rew, info = _labelled_episode(env, agent, BC_SEED_BASE + k,
+                                                             lambda o, a, label: a)
             k += 1
-            agent.reset({kk: v for kk, v in obs.items() if kk != "subgoal"}, info)
-            ep_obs, ep_act, ep_rew = [], [], []
-            while True:
-                a = agent.act({kk: v for kk, v in obs.items() if kk != "subgoal"}, info)
-                ep_obs.append(obs)
-                ep_act.append(np.clip(a, -1.0, 1.0))
-                obs, r, terminated, truncated, info = env.step(a)
-                ep_rew.append(float(r))
-                if terminated or truncated:
-                    break
             outcomes[str(info.get("outcome"))] += 1
             if not info.get("is_success", False):
                 continue
             keep_ret.extend(_discounted_returns(ep_rew, gamma))
             keep_act.extend(ep_act)
             ep_rewards.append(ep_rew)
-            for o in ep_obs:
-                for key, v in o.items():
-                    keep_obs.setdefault(key, []).append(np.asarray(v, np.float32))
+            _append_obs(keep_obs, ep_obs)
             n += len(ep_act)
     finally:
         env.close()
@@ -423,6 +441,12 @@ def dagger_rollouts(model, venv_n, env_id, config, subgoal, episodes: int, seed_
     from .registry import make_agent
 
     rng = np.random.default_rng(seed_base) if rng is None else rng
+
+    def execute(o, a, label):
+        if rng.random() < beta:
+            return label
+        return model.predict(venv_n.normalize_obs(o), deterministic=True)[0]
+
     env = make_env(env_id, config, subgoal)
     agent = make_agent(teacher, env.unwrapped, **dict(teacher_params or {}))
     keep_obs: dict[str, list] = {}
@@ -430,22 +454,9 @@ def dagger_rollouts(model, venv_n, env_id, config, subgoal, episodes: int, seed_
     outcomes: Counter = Counter()
     try:
         for k in range(int(episodes)):
-            obs, info = env.reset(seed=seed_base + k)
-            agent.reset({kk: v for kk, v in obs.items() if kk != "subgoal"}, info)
-            ep_rew = []
-            while True:
-                label = np.clip(agent.act({kk: v for kk, v in obs.items() if kk != "subgoal"}, info), -1, 1)
-                for key, v in obs.items():
-                    keep_obs.setdefault(key, []).append(np.asarray(v, np.float32))
-                keep_act.append(np.asarray(label, np.float32))
-                if rng.random() < beta:
-                    a = label
-                else:
-                    a, _ = model.predict(venv_n.normalize_obs(obs), deterministic=True)
-                obs, r, terminated, truncated, info = env.step(a)
-                ep_rew.append(float(r))
-                if terminated or truncated:
-                    break
+            ep_obs, labels, ep_rew, info = _labelled_episode(env, agent, seed_base + k, execute)
+            _append_obs(keep_obs, ep_obs)
+            keep_act.extend(labels)
             outcomes[str(info.get("outcome"))] += 1
             keep_ret.extend(_discounted_returns(ep_rew, gamma))
             ep_rewards.append(ep_rew)

@@ -44,7 +44,14 @@ from pathlib import Path
 
 import numpy as np
 
-from astarlab.planners import OccupancyGrid, astar, geodesic_distance, loop_optimize, plan
+from astarlab.planners import (
+    OccupancyGrid,
+    any_angle_shortest_path,
+    astar,
+    geodesic_distance,
+    loop_optimize,
+    plan,
+)
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "movingai"
 SQRT2 = math.sqrt(2.0)
@@ -282,6 +289,27 @@ def bench_lab(args) -> None:
                   f"first plan after it {first:.3f} s")
 
 
+def bench_anyangle(args) -> None:
+    """The exact any-angle optimum on the lab map: time per query and the planners' excess over it."""
+    from astarlab.envs.scenarios import TABLE2_PAIRS, lab_map
+
+    lab = lab_map()
+    for radius in (0.2, 0.3):
+        grid = lab.inflate(radius)
+        print(f"\nlab map inflated by {radius} m ({grid.shape[0]} x {grid.shape[1]}): exact any-angle "
+              "optimum (any_angle_shortest_path) per TABLE2 pair; length ratios to it")
+        print(f"  {'pair':<32} {'ms':>7} {'corners':>8} {'checks':>7} {'opt m':>8} "
+              f"{'astar':>7} {'improved':>9} {'theta*':>7}")
+        for s_xy, g_xy in TABLE2_PAIRS:
+            s = tuple(int(v) for v in lab.world_to_cell(s_xy))
+            g = tuple(int(v) for v in lab.world_to_cell(g_xy))
+            dt, opt = best_of(lambda s=s, g=g, grid=grid: any_angle_shortest_path(grid, s, g), args.repeats)
+            ratios = [plan(grid, s, g, method=m).length / opt.length
+                      for m in ("astar", "improved", "theta_star")]
+            print(f"  {str((s_xy, g_xy)):<32} {dt * 1e3:>7.2f} {opt.corners:>8} {opt.checks:>7} "
+                  f"{opt.length:>8.4f} {ratios[0]:>7.4f} {ratios[1]:>9.4f} {ratios[2]:>7.4f}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--per-map", type=int, default=100, help="problems per Moving AI map")
@@ -295,6 +323,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fresh-runs", type=int, default=3, help="fresh-process first-plan timings")
     ap.add_argument("--skip-movingai", action="store_true")
     ap.add_argument("--skip-lab", action="store_true", help="skip the 400 x 280 grid part")
+    ap.add_argument("--skip-anyangle", action="store_true", help="skip the exact any-angle part (lab map)")
     args = ap.parse_args(argv)
 
     # warm numba's cache (compiles on a cold cache) before timing anything
@@ -302,6 +331,7 @@ def main(argv: list[str] | None = None) -> int:
     plan(warm, (0, 0), (7, 7))
     plan(warm, (0, 0), (7, 7), method="theta_star")
     plan(warm, (0, 0), (7, 7), jump_points=True)
+    any_angle_shortest_path(warm, (0, 0), (7, 7))
     if not args.skip_movingai:
         if DATA.is_dir():
             bench_movingai(args)
@@ -309,6 +339,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"Moving AI data not found at {DATA}: skipping the map benchmark")
     if not args.skip_lab:
         bench_lab(args)
+    if not args.skip_anyangle:
+        bench_anyangle(args)
     return 0
 
 

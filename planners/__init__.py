@@ -12,8 +12,11 @@ Public API (names fixed):
 * :func:`plan` / :func:`plan_world` -- one entry point for every method.
 * :func:`path_metrics` -- length, nodes, inflection points, turning angle.
 * :func:`geodesic_distance` -- 8-connected distance-to-goal field (reward shaping, SPL).
+* :func:`any_angle_shortest_path` / :func:`any_angle_shortest_path_world` -- the exact
+  any-angle shortest path (visibility graph of convex corners), the yardstick for the others.
 """
 
+from .anyangle import AnyAngleResult, any_angle_shortest_path, any_angle_shortest_path_world
 from .grid import GridFormatError, OccupancyGrid
 from .search import (
     PlanResult,
@@ -28,9 +31,12 @@ from .search import (
 )
 
 __all__ = [
+    "AnyAngleResult",
     "GridFormatError",
     "OccupancyGrid",
     "PlanResult",
+    "any_angle_shortest_path",
+    "any_angle_shortest_path_world",
     "astar",
     "geodesic_distance",
     "line_of_sight",

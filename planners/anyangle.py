@@ -9,7 +9,7 @@ between two diagonally touching occupied cells.
 What "exact" means
 ------------------
 The free space is the open complement of the occupied squares. A shortest path in it does
-not exist (any path can still be pulled a little tighter round a corner), so the optimum is
+not exist in general (a path round a corner can always be pulled a little tighter), so the optimum is
 the INFIMUM of the lengths of free paths from centre to centre that never cross a lattice
 point where exactly two diagonally opposite occupied cells meet (such a point is the only
 place where the closure of the free space connects two free regions that no free path

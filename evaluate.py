@@ -101,8 +101,10 @@ __all__ = [
     "avoidance_window",
     "count_turns",
     "cumulative_turning",
+    "detour_window",
     "episode_seed",
     "main",
+    "max_deviation",
     "mean_ci",
     "path_length",
     "run",
@@ -127,6 +129,7 @@ PROXIMITY_RADIUS = 0.45  # m, surface to surface
 AVOID_TRIGGER_RANGE = 3.0  # m, centre to centre
 AVOID_FRONT_DEG = 90.0
 AVOID_GOAL_HEADING_DEG = 30.0
+DETOUR_TOLERANCE = 0.1  # m: farther than this from the straight route counts as off it
 DEFAULT_HUMAN_RADIUS = 0.25
 
 EPISODE_COLUMNS = (
@@ -345,6 +348,72 @@ def avoidance_metrics(traj: dict, goal_xy, robot_radius: float, human_radius: fl
         out["bypass_distance_m"] = path_length(xy[k0 : k1 + 1])
         out["avoidance_time_s"] = float(traj["t"][k1] - traj["t"][k0])
     return out
+
+
+def _route_coordinates(xy, start, goal) -> tuple[np.ndarray, np.ndarray]:
+    """Arc length along the segment ``start -> goal`` of each point's projection (clipped to the
+    segment) and the point's distance from the segment."""
+    a, b = np.asarray(start, dtype=float)[:2], np.asarray(goal, dtype=float)[:2]
+    p = np.asarray(xy, dtype=float).reshape(-1, 2)
+    ab = b - a
+    n = float(np.hypot(*ab))
+    if n == 0.0:
+        return np.zeros(len(p)), np.hypot(*(p - a).T)
+    u = ab / n
+    s = np.clip((p - a) @ u, 0.0, n)
+    foot = a + s[:, None] * u
+    return s, np.hypot(*(p - foot).T)
+
+
+def detour_window(
+    robot_xy, route_start, route_goal, obstacle_xy, *, tolerance: float = DETOUR_TOLERANCE,
+    completed: bool = False,
+) -> tuple[int, int] | None:  # fmt: skip
+    """The detour around an obstacle on a straight route, as state indices ``(k0, k1)``.
+
+    The route is the segment ``route_start -> route_goal`` (free of static obstacles); the
+    obstacle (a standing person) stands on it. With ``d_k`` the robot centre's distance from the
+    segment and ``s_k`` the arc length of its projection:
+
+    * **Start** ``k0``: the last state before the robot first *leaves* the route -- the first
+      ``k`` with ``d_k > tolerance`` (0.1 m) while the robot is still short of the obstacle
+      (``s_k < s_obstacle``); ``k0`` is that state's predecessor (the last one on the route).
+    * **End** ``k1``: the first later state in which the robot has *rejoined* the route past the
+      obstacle: ``s_k >= s_obstacle`` and ``d_k <= tolerance``. A run that reaches its goal
+      (``completed=True``) without rejoining first ends at its last state.
+
+    Returns ``None`` when the robot never leaves the route before the obstacle, or leaves it and
+    neither rejoins nor completes (a collision or timeout).
+    """
+    s, d = _route_coordinates(robot_xy, route_start, route_goal)
+    s_obs = float(_route_coordinates(np.asarray(obstacle_xy, dtype=float)[None, :2], route_start,
+                                     route_goal)[0][0])  # fmt: skip
+    off = (d > tolerance) & (s < s_obs)
+    if not off.any():
+        return None
+    first = int(np.argmax(off))
+    k0 = max(0, first - 1)
+    back = (s >= s_obs) & (d <= tolerance)
+    back[: first + 1] = False
+    if back.any():
+        return k0, int(np.argmax(back))
+    if completed and len(s) - 1 > k0:
+        return k0, len(s) - 1
+    return None
+
+
+def max_deviation(xy, start, direction=None, goal=None) -> float:
+    """Largest distance (m) of the points ``xy`` from a straight line: the segment ``start -> goal``,
+    or the line through ``start`` along ``direction`` (radians)."""
+    p = np.asarray(xy, dtype=float).reshape(-1, 2)
+    p = p[np.isfinite(p).all(axis=1)]
+    if not len(p):
+        return math.nan
+    if goal is not None:
+        return float(np.max(_route_coordinates(p, start, goal)[1]))
+    a = np.asarray(start, dtype=float)[:2]
+    n = np.array([-math.sin(direction), math.cos(direction)])
+    return float(np.max(np.abs((p - a) @ n)))
 
 
 def episode_seed(seed: int, index: int) -> int:
@@ -1298,52 +1367,69 @@ def suite_crowd(seed: int = 0, workers: int = 2, out=None, **kw) -> Table:
 
 
 # ========================================================================================== paper suite
-#: The only published numbers this suite quotes: the paper's minimum safe distance to the person in
-#: its crossing experiments (improved A* 13 cm, APF 26 cm). Every other "paper" cell says "see paper".
-PAPER_SAFE_DISTANCE_M = {"improved_astar": 0.13, "apf": 0.26}
+#: The default safety margins swept on the standing-person table (the improved agent's extra inflation).
 SAFETY_MARGINS = (0.1, 0.2, 0.3, 0.4, 0.5)
-SEE_PAPER = "see paper"
+#: The two motions compared: the paper's (rotate in place, drive straight, stop at each vertex) and ours.
+TRACKERS = ("stop_and_turn", "pure_pursuit")
+_TRACKER_NAMES = {"stop_and_turn": "stop-and-turn (the paper's motion)",
+                  "pure_pursuit": "regulated pure pursuit"}  # fmt: skip
+PUBLISHED_FILE = Path(__file__).resolve().parent / "paper_published.json"
+
+
+def published() -> dict:
+    """The paper's published numbers (``paper_published.json``, shipped with the package; its
+    ``provenance`` key says where they come from)."""
+    return json.loads(PUBLISHED_FILE.read_text())
+
 
 PAPER_DEFINITIONS = f"""\
 Definitions (all computed by the harness from the recorded trajectory, never by the agents):
 
 * **path length** -- distance driven by the robot (sum of distances between consecutive recorded
-  positions, one per 0.1 s control step). Table 1 lengths are of the planned polylines instead.
+  positions, one per 0.1 s control step). Table 1 and the "planned" columns are lengths of the
+  planned polylines instead.
 * **inflection points** (Table 1) -- interior nodes of the planned polyline where its direction changes
   (`astarlab.planners.path_metrics`).
+* **any-angle optimum** -- the exact Euclidean shortest path on the same inflated grid
+  (`astarlab.planners.any_angle_shortest_path`); "÷ opt." is a path's length over it (>= 1).
 * **number of turns** -- maximal runs of consecutive control steps with |omega| > {TURN_OMEGA_THRESHOLD} rad/s
   (omega from consecutive recorded headings) of one sign, whose net heading change exceeds
   {TURN_MIN_ANGLE_DEG:.0f} deg.
 * **time of movement** -- simulated time from reset to reaching the goal (successful runs).
-* **iterations** -- layers of the paper's loop iterative optimization until no node can be removed, for
-  the start/goal pair on the agent's planning map (the lab map inflated by robot radius + safety margin).
+* **iterations** -- layers of the paper's loop iterative optimization that removed nodes, for the
+  start/goal pair on the agent's planning map (the lab map inflated by robot radius + safety margin).
 * **minimum safe distance** -- the smallest distance between the robot's and the person's surfaces
   (robot radius 0.2 m, person radius from the env) over the whole episode.
-* **avoidance window** -- starts at the first control step in which the person's centre is within
-  {AVOID_TRIGGER_RANGE:.0f} m of the robot's centre and within +-{AVOID_FRONT_DEG:.0f} deg of the robot's
-  heading; ends at the first later step in which the person is behind the robot (relative bearing > 90 deg)
-  and the robot heads within {AVOID_GOAL_HEADING_DEG:.0f} deg of the straight direction to its goal.
-  **Bypass distance** = distance driven inside the window; **avoidance time** = its duration. A run
-  that never completes the window (collision, timeout) has none ("–").
-* **reduction** -- (baseline - improved) / baseline x 100 %: positive means the improved A* agent is
-  shorter / faster / has fewer turns (for the safe distance: positive means it passes closer).
+* **detour window** (standing person; `detour_window`) -- starts at the last state before the robot
+  first leaves its straight route (centre farther than {DETOUR_TOLERANCE} m from the start -> goal segment,
+  still short of the person); ends at the first later state in which it is back within {DETOUR_TOLERANCE} m
+  of the route past the person (or at the goal, if it arrives before rejoining).
+  **Bypass distance** = distance driven inside the window; **avoidance time** = its duration.
+* **3 m window** (`avoidance_window`; extra columns, and the dynamic-person table) -- starts when
+  the person's centre is within {AVOID_TRIGGER_RANGE:.0f} m of the robot's and within
+  +-{AVOID_FRONT_DEG:.0f} deg of its heading; ends at the first later state with the person behind
+  the robot (relative bearing > 90 deg) and the robot heading within {AVOID_GOAL_HEADING_DEG:.0f} deg
+  of its goal. It includes the approach, which is the same for both agents.
+* **deviation** (dynamic person) -- the largest distance of the robot from its start -> goal line, and of
+  the person from their own straight crossing line.
+* **reduction** -- (baseline - improved) / baseline x 100 %, on the mean row of the means (as the paper's
+  mean rows are): positive means the improved A* agent is shorter / faster / has fewer turns (for the
+  safe distance: positive means it passes closer). A run that fails (collision, timeout) has no
+  bypass or avoidance time ("–").
 """
 
 
 def _lab_grid():
-    env = make_env(scenario_config("lab", 0, None))
-    try:
-        env.reset(seed=0)
-        return env.unwrapped.static_map
-    finally:
-        env.close()
+    from astarlab.envs.scenarios import lab_map
+
+    return lab_map()
 
 
 def _agent_default(name: str, key: str, fallback):
     try:
-        from astarlab.agents import registry
+        from astarlab.agents.registry import agent_defaults
 
-        return registry._builtin_class(name).PARAMS.get(key, fallback)
+        return agent_defaults(name).get(key, fallback)
     except Exception:  # noqa: BLE001
         return fallback
 
@@ -1360,14 +1446,52 @@ def _pct(v) -> str:
     return "–" if not math.isfinite(v) else f"{v + 0.0:+.1f} %"
 
 
+def _layers_of(grid, cells):
+    """``[(label suffix, cells)]`` of the loop-optimization layers of a cell path (at least one)."""
+    from astarlab.planners import loop_optimize
+
+    return [np.asarray(c) for c in loop_optimize(grid, cells)]
+
+
+def _path_row(name: str, pts, base_len: float, optimum: float, paper: dict | None) -> dict:
+    from astarlab.planners import path_metrics
+
+    m = path_metrics(pts)
+    paper = paper or {}
+    return {
+        "path": name,
+        "nodes": int(m["nodes"]),
+        "inflection_points": int(m["inflection_points"]),
+        "paper_inflection_points": paper.get("inflection_points", math.nan),
+        "length_m": float(m["length"]),
+        "paper_length_m": paper.get("length_m", math.nan),
+        "length_reduction": _pct(_reduction(base_len, m["length"])),
+        "over_optimum": float(m["length"]) / optimum if optimum > 0 else math.nan,
+        "turning_deg": math.degrees(float(m["turning_angle"])),
+    }
+
+
+def _optimum(grid, start_cell, goal_cell) -> float:
+    from astarlab.planners import any_angle_shortest_path
+
+    res = any_angle_shortest_path(grid, start_cell, goal_cell)
+    return float(res.length) if res.found else math.nan
+
+
 def paper_table1(grid=None, pair=None, robot_radius: float | None = None) -> tuple[Table, dict]:
-    """Table 1: inflection points and length of the A* path and of every loop-optimization layer.
+    """Table 1: inflection points and length of the A* path and of every loop-optimization layer,
+    with the paper's three published columns beside ours and each length over the exact any-angle
+    optimum.
 
     ``pair`` defaults to the longest (by A* length) of ``TABLE2_PAIRS``; plans on the lab map
-    inflated by the robot radius. Returns the table and the paths (for the Figure 7/8 analogue).
+    inflated by the robot radius. Extra, labelled rows: weighted A* with D = 2 and D = 5 and a
+    4-connected shortest path (alternative "traditional A*" baselines), each with its loop
+    optimization. Returns the table and ``{"grid", "start", "goal", "paths", "robot_radius",
+    "optimum_m", "inflection_range"}`` (``paths`` for the Figure 7/8 analogue).
     """
     from astarlab.envs.scenarios import TABLE2_PAIRS
-    from astarlab.planners import path_metrics, plan_world
+    from astarlab.planners import plan, plan_world
+    from astarlab.planners.analysis import four_connected_path, inflection_range
 
     grid = _lab_grid() if grid is None else grid
     rr = 0.2 if robot_radius is None else float(robot_radius)
@@ -1375,210 +1499,326 @@ def paper_table1(grid=None, pair=None, robot_radius: float | None = None) -> tup
         lengths = [plan_world(grid, s, g, method="astar", robot_radius=rr).length for s, g in TABLE2_PAIRS]
         pair = TABLE2_PAIRS[int(np.argmin([-v if math.isfinite(v) else math.inf for v in lengths]))]
     start, goal = (tuple(float(v) for v in p) for p in pair)
-    a = plan_world(grid, start, goal, method="astar", robot_radius=rr)
-    imp = plan_world(grid, start, goal, method="improved", robot_radius=rr)
-    if not (a.found and imp.found):
+    inflated = grid.inflate(rr)
+    sc, gc = (tuple(int(v) for v in inflated.world_to_cell(p)) for p in (start, goal))
+    a = plan(inflated, sc, gc, method="astar")
+    if not a.found:
         raise RuntimeError(f"Table 1 pair {start} -> {goal} has no path on the lab map inflated by {rr} m")
-    layers = [np.asarray(c) for c in imp.layers]
-    if layers and len(layers[0]) == len(a.cells) and np.array_equal(layers[0], a.cells):
-        layers = layers[1:]  # the first layer is the A* path itself
+    pub = published()["table1"]
+    opt = _optimum(inflated, sc, gc)
     paths = {"traditional A*": np.asarray(a.points)}
-    for i, cells in enumerate(layers, 1):
-        paths[f"improved, iteration {i}"] = grid.cell_to_world(cells)
-    if not layers:
-        paths["improved, iteration 1"] = np.asarray(imp.points)
-    rows = []
-    base = path_metrics(paths["traditional A*"])
-    for name, pts in paths.items():
-        m = path_metrics(pts)
-        rows.append(
-            {
-                "path": name,
-                "nodes": int(m["nodes"]),
-                "inflection_points": int(m["inflection_points"]),
-                "length_m": float(m["length"]),
-                "turning_deg": math.degrees(float(m["turning_angle"])),
-                "length_reduction": _pct(_reduction(base["length"], m["length"])),
-                "paper": SEE_PAPER,
-            }
-        )
-    rows[-1]["path"] += " (converged)"
+    layers = _layers_of(inflated, a.cells)
+    for i in range(max(2, len(layers))):
+        paths[f"improved, iteration {i + 1}"] = inflated.cell_to_world(layers[min(i, len(layers) - 1)])
+    rows = [_path_row(n, p, a.length, opt, pub.get(n)) for n, p in paths.items()]
+    for i, r in enumerate(rows[1:]):
+        if i >= len(layers) - 1:
+            r["path"] += " (converged)" if i == len(layers) - 1 else " (= converged, no change)"
+    extra = []
+    for label, cells in (
+        ("extra: weighted A*, D = 2", plan(inflated, sc, gc, method="astar", weight=2.0).cells),
+        ("extra: weighted A*, D = 5", plan(inflated, sc, gc, method="astar", weight=5.0).cells),
+        ("extra: 4-connected shortest path", four_connected_path(inflated, sc, gc)),
+    ):
+        pts = inflated.cell_to_world(cells)
+        extra.append(_path_row(label, pts, a.length, opt, None))
+        imp = _layers_of(inflated, cells)
+        extra.append(_path_row(f"{label[7:]} + loop optimization ({len(imp)} it.)",
+                               inflated.cell_to_world(imp[-1]), a.length, opt, None))  # fmt: skip
+        extra[-1]["path"] = "extra: " + extra[-1]["path"]
+    rows += extra
+    lo, hi = inflection_range(inflated, sc, gc)
     headers = {"path": "path", "nodes": "nodes", "inflection_points": "inflection points",
-               "length_m": "length [m]", "turning_deg": "turning [°]", "length_reduction": "length vs A*",
-               "paper": "paper"}  # fmt: skip
-    f1 = {"length_m": ".2f", "turning_deg": ".0f"}
+               "paper_inflection_points": "paper", "length_m": "length [m]", "paper_length_m": "paper [m]",
+               "length_reduction": "length vs A*", "over_optimum": "÷ opt.",
+               "turning_deg": "turning [°]"}  # fmt: skip
+    f1 = {"length_m": ".2f", "paper_length_m": ".3f", "over_optimum": ".3f", "turning_deg": ".0f",
+          "paper_inflection_points": ".0f"}  # fmt: skip
     table = Table(rows, list(headers), headers, title=f"Table 1: {start} -> {goal}", formats=f1)
-    return table, {"grid": grid, "start": start, "goal": goal, "paths": paths, "robot_radius": rr}
+    info = {"grid": grid, "start": start, "goal": goal, "paths": paths, "robot_radius": rr,
+            "optimum_m": opt, "inflection_range": (lo, hi)}  # fmt: skip
+    return table, info
+
+
+def paper_optimum_ratios(grid=None, robot_radius: float = 0.2) -> Table:
+    """Every Table 2 pair on the Table 1 map: A*, improved and Theta* lengths over the any-angle optimum."""
+    from astarlab.envs.scenarios import TABLE2_PAIRS
+    from astarlab.planners import plan
+
+    grid = _lab_grid() if grid is None else grid
+    inflated = grid.inflate(float(robot_radius))
+    rows = []
+    for p, (s, g) in enumerate(TABLE2_PAIRS):
+        sc, gc = (tuple(int(v) for v in inflated.world_to_cell(q)) for q in (s, g))
+        opt = _optimum(inflated, sc, gc)
+        row = {"pair": str(p + 1), "optimum_m": opt}
+        for m in ("astar", "improved", "theta_star"):
+            row[m] = plan(inflated, sc, gc, method=m).length / opt
+        rows.append(row)
+    headers = {"pair": "pair", "optimum_m": "any-angle optimum [m]", "astar": "A* ÷ opt.",
+               "improved": "improved ÷ opt.", "theta_star": "Theta* ÷ opt."}  # fmt: skip
+    fmt = {"optimum_m": ".3f", "astar": ".4f", "improved": ".4f", "theta_star": ".4f"}
+    return Table(rows, list(headers), headers, title="length over the any-angle optimum", formats=fmt)
 
 
 def _start_pose(start, goal) -> tuple[float, float, float]:
     return (float(start[0]), float(start[1]), math.atan2(goal[1] - start[1], goal[0] - start[0]))
 
 
-def _paper_tasks(seed: int, pairs, variants, margins, default_margin: float, person_reacts: bool = True):
-    from astarlab.envs.scenarios import TABLE2_PAIRS
+def _label(name: str, tracker: str, margin: float | None = None, default_margin: float = 0.1) -> str:
+    """The agent spec string of a paper-suite run (the default tracker and margin are not spelled)."""
+    params = []
+    if margin is not None and margin != default_margin:
+        params.append(f"safety_margin={margin}")
+    if tracker != "pure_pursuit" and name != "apf":
+        params.append(f"tracker={tracker}")
+    return name + (":" + ",".join(params) if params else "")
+
+
+def _paper_tasks(seed: int, pairs, routes, variants, margins, default_margin: float,
+                 person_reacts: bool = True) -> list[_Task]:  # fmt: skip
+    from astarlab.envs.scenarios import TABLE2_PAIRS, standing_person
 
     tasks: list[_Task] = []
-    for p in pairs:
+
+    def add(label, scenario, ep, s, config, opts):
+        tasks.append(_Task(len(tasks), parse_agent(label), scenario, ep, s, None, config, opts))
+
+    for p in pairs:  # Table 2: the lab, no people
         start, goal = TABLE2_PAIRS[p]
         opts = {"start": _start_pose(start, goal), "goal": tuple(map(float, goal)), "humans": []}
-        for name in ("astar", "improved_astar"):
-            tasks.append(_Task(len(tasks), parse_agent(name), "lab", p, episode_seed(seed, p), 0, None, opts))
-    t3 = [parse_agent("apf"), parse_agent("improved_astar")]
-    t3 += [parse_agent(f"improved_astar:safety_margin={m}") for m in margins if m != default_margin]
-    for v in variants:
-        for spec in t3:
-            tasks.append(
-                _Task(
-                    len(tasks),
-                    spec,
-                    "crossing",
-                    v,
-                    episode_seed(seed, 1000 + v),
-                    None,
-                    {"crossing_variant": v, "humans_react_to_robot": bool(person_reacts)},
-                )
-            )
+        for tracker in TRACKERS:
+            for name in ("astar", "improved_astar"):
+                add(_label(name, tracker), "lab", p, episode_seed(seed, p), {"num_humans": 0}, opts)
+    for r in routes:  # Table 3: a person standing on the route
+        start, goal, humans = standing_person(r)
+        opts = {"start": start, "goal": goal, "humans": humans}
+        add("apf", "crossing", 100 + r, episode_seed(seed, 2000 + r), None, opts)
+        for tracker in TRACKERS:
+            for m in margins:
+                add(_label("improved_astar", tracker, m, default_margin), "crossing", 100 + r,
+                    episode_seed(seed, 2000 + r), None, opts)  # fmt: skip
+    for v in variants:  # the dynamic person: the crossing variants
+        cfg = {"crossing_variant": v, "humans_react_to_robot": bool(person_reacts)}
+        for label in ("apf", *(_label("improved_astar", t) for t in TRACKERS)):
+            add(label, "crossing", v, episode_seed(seed, 1000 + v), cfg, None)
     return tasks
 
 
-def _t2_iterations(grid, start, goal, inflation: float) -> int:
-    from astarlab.planners import plan_world
+def _t2_planned(grid, start, goal, inflation: float) -> dict:
+    """Planned-path metrics of one Table 2 pair on the agents' planning map."""
+    from astarlab.planners import path_metrics, plan
 
-    res = plan_world(grid, start, goal, method="improved", robot_radius=inflation)
-    return len(res.layers) if res.found else 0
+    inflated = grid.inflate(inflation)
+    sc, gc = (tuple(int(v) for v in inflated.world_to_cell(q)) for q in (start, goal))
+    a = plan(inflated, sc, gc, method="astar")
+    imp = plan(inflated, sc, gc, method="improved")
+    if not (a.found and imp.found):
+        return {"iterations": 0}
+    pa, pi = path_metrics(a.points), path_metrics(imp.points)
+    return {"plan_len_astar": pa["length"], "plan_len_improved": pi["length"],
+            "plan_infl_astar": pa["inflection_points"], "plan_infl_improved": pi["inflection_points"],
+            "plan_opt": _optimum(inflated, sc, gc), "iterations": len(imp.layers)}  # fmt: skip
 
 
-def paper_table2(results, grid, pairs, inflation: float) -> Table:
-    """Table 2 from the driven runs: astar vs improved_astar on the paper's start/goal pairs."""
+def _compare_rows(pairs_, metrics, paper_rows, base: str, new: str) -> list[dict]:
+    """Rows ``{label, <m>_<base>, <m>_<new>, <m>_red, paper_<m>_...}`` for ``(label, base row,
+    new row)`` triples and a mean row (means of the finite pairs, reduction of the means)."""
+    rows = []
+    for (label, a, b), pub in zip(pairs_, paper_rows):
+        row = {"label": label}
+        for key, m in metrics:
+            row[f"{m}_{base}"], row[f"{m}_{new}"] = _nan(a.get(key)), _nan(b.get(key))
+            row[f"{m}_red"] = _pct(_reduction(row[f"{m}_{base}"], row[f"{m}_{new}"]))
+            for who in (base, new):
+                row[f"paper_{m}_{who}"] = _nan((pub or {}).get(f"{m}_{who}"))
+            row[f"paper_{m}_red"] = _pct(_reduction(row[f"paper_{m}_{base}"], row[f"paper_{m}_{new}"]))
+        row["outcomes"] = f"{a.get('outcome', '–')} / {b.get('outcome', '–')}"
+        rows.append(row)
+    mean = {"label": "mean", "outcomes": ""}
+    for _, m in metrics:
+        both = [r for r in rows if math.isfinite(r[f"{m}_{base}"]) and math.isfinite(r[f"{m}_{new}"])]
+        for pre in ("", "paper_"):
+            src = both if not pre else rows
+            for who in (base, new):
+                mean[f"{pre}{m}_{who}"] = mean_ci([r[f"{pre}{m}_{who}"] for r in src])[0]
+            mean[f"{pre}{m}_red"] = _pct(_reduction(mean[f"{pre}{m}_{base}"], mean[f"{pre}{m}_{new}"]))
+    rows.append(mean)
+    return rows
+
+
+def _compare_headers(metrics_labels, base_label: str, new_label: str, base: str, new: str) -> dict:
+    h = {"label": "pair"}
+    for m, text in metrics_labels:
+        h[f"{m}_{base}"] = f"{text} {base_label}"
+        h[f"{m}_{new}"] = f"{text} {new_label}"
+        h[f"{m}_red"] = "red."
+        h[f"paper_{m}_{base}"] = f"paper {base_label}"
+        h[f"paper_{m}_{new}"] = f"paper {new_label}"
+        h[f"paper_{m}_red"] = "paper red."
+    return h
+
+
+def paper_table2(results, grid, pairs, inflation: float, tracker: str = "stop_and_turn") -> Table:
+    """Table 2 from the driven runs with one tracker: astar vs improved_astar on the Table 2 pairs,
+    the paper's published values beside ours, and the planned paths' metrics."""
     from astarlab.envs.scenarios import TABLE2_PAIRS
 
-    rows = []
     by = {(r["agent"], r["episode"]): r for r, _ in results if r["scenario"] == "lab"}
+    pub = {row["pair"]: row for row in published()["table2"]}
+    triples, paper_rows, planned = [], [], []
     for p in pairs:
+        a, b = dict(by[(_label("astar", tracker), p)]), dict(by[(_label("improved_astar", tracker), p)])
+        for r in (a, b):
+            r["time_to_goal_s"] = r["time_to_goal_s"] if r["success"] else None
         start, goal = TABLE2_PAIRS[p]
-        a, b = by[("astar", p)], by[("improved_astar", p)]
-        row = {"pair": f"{p + 1}: ({start[0]:.2f}, {start[1]:.2f}) -> ({goal[0]:.2f}, {goal[1]:.2f})"}
-        for key, label in (("path_length_m", "length"), ("turns", "turns"), ("time_to_goal_s", "time")):
-            row[f"{label}_astar"] = a[key] if key != "time_to_goal_s" or a["success"] else math.nan
-            row[f"{label}_improved"] = b[key] if key != "time_to_goal_s" or b["success"] else math.nan
-            row[f"{label}_red"] = _pct(_reduction(row[f"{label}_astar"], row[f"{label}_improved"]))
-        row["iterations"] = _t2_iterations(grid, start, goal, inflation)
-        row["outcomes"] = f"{a['outcome']} / {b['outcome']}"
-        rows.append(row)
-    mean = {"pair": "mean"}
-    for label in ("length", "turns", "time"):
-        for who in ("astar", "improved"):
-            mean[f"{label}_{who}"] = mean_ci([r[f"{label}_{who}"] for r in rows])[0]
-        mean[f"{label}_red"] = _pct(_reduction(mean[f"{label}_astar"], mean[f"{label}_improved"]))
-    mean["iterations"] = mean_ci([r["iterations"] for r in rows])[0]
-    mean["outcomes"] = ""
-    rows.append(mean)
-    rows.append({"pair": "paper", **{k: SEE_PAPER for k in list(mean)[1:-1]}, "outcomes": ""})
-    headers = {
-        "pair": "pair (start -> goal, m)", "length_astar": "length A* [m]",
-        "length_improved": "length impr. [m]", "length_red": "length red.", "turns_astar": "turns A*",
-        "turns_improved": "turns impr.", "turns_red": "turns red.",
-        "time_astar": "time A* [s]", "time_improved": "time impr. [s]", "time_red": "time red.",
-        "iterations": "iterations", "outcomes": "outcome A* / impr.",
-    }  # fmt: skip
-    f2 = {"length_astar": ".2f", "length_improved": ".2f", "time_astar": ".1f", "time_improved": ".1f",
-          "turns_astar": ".1f", "turns_improved": ".1f", "iterations": ".1f"}  # fmt: skip
-    return Table(rows, list(headers), headers, title="Table 2", formats=f2)
+        pl = _t2_planned(grid, start, goal, inflation)
+        b = {**b, "iterations": pl.get("iterations")}
+        triples.append((f"{p + 1}: ({start[0]:.2f}, {start[1]:.2f}) -> ({goal[0]:.2f}, {goal[1]:.2f})", a, b))
+        paper_rows.append(pub.get(p + 1))
+        planned.append(pl)
+    metrics = (("path_length_m", "length"), ("turns", "turns"), ("time_to_goal_s", "time"))
+    rows = _compare_rows(triples, metrics, paper_rows, "astar", "improved")
+    for row, pl, pr in zip(rows, planned, paper_rows):
+        row.update({k: _nan(pl.get(k)) for k in ("plan_len_astar", "plan_len_improved", "plan_infl_astar",
+                                                   "plan_infl_improved", "iterations")})  # fmt: skip
+        row["paper_iterations"] = _nan((pr or {}).get("iterations"))
+    mean = rows[-1]
+    for k in ("plan_len_astar", "plan_len_improved", "plan_infl_astar", "plan_infl_improved", "iterations",
+              "paper_iterations"):
+        mean[k] = mean_ci([r[k] for r in rows[:-1]])[0]
+    headers = _compare_headers([("length", "length [m]"), ("turns", "turns"), ("time", "time [s]")],
+                               "A*", "impr.", "astar", "improved")  # fmt: skip
+    headers.update({"iterations": "iterations", "paper_iterations": "paper it.",
+                    "plan_len_astar": "planned length A* [m]", "plan_len_improved": "planned impr. [m]",
+                    "plan_infl_astar": "planned infl. A*", "plan_infl_improved": "planned infl. impr.",
+                    "outcomes": "outcome A* / impr."})  # fmt: skip
+    fmt = {k: ".2f" for k in headers if k.endswith(("length_astar", "length_improved")) or "plan_len" in k}
+    fmt.update({k: ".1f" for k in headers if k.endswith(("time_astar", "time_improved", "turns_astar",
+                                                          "turns_improved", "iterations"))})  # fmt: skip
+    fmt.update({"plan_infl_astar": ".1f", "plan_infl_improved": ".1f"})
+    return Table(rows, list(headers), headers, title=f"Table 2 ({_TRACKER_NAMES[tracker]})", formats=fmt)
 
 
-def paper_table3(
-    results, variants, margins, default_margin: float, robot_radius: float = 0.2, human_radius: float = 0.25
-) -> tuple[Table, Table, dict]:
-    """Table 3 (crossing: apf vs improved_astar) and the safety-margin sweep.
+def _standing_metrics(r: dict, traj: dict, robot_radius: float, human_radius: float) -> dict:
+    """Min distance, detour window and 3 m window of one standing-person run."""
+    from astarlab.envs.scenarios import STANDING_ROUTES
 
-    A run that ends in a collision with the person has no bypass distance or avoidance time (the
-    avoidance failed), even if the window's end condition happened to hold before the contact.
-    """
-    per: dict[tuple[str, int], dict] = {}
+    out = {"min_person_dist_m": math.nan, "bypass_distance_m": math.nan, "avoidance_time_s": math.nan,
+           "bypass_3m": math.nan, "time_3m": math.nan}  # fmt: skip
+    if r["outcome"] == "error" or not len(traj["t"]):
+        return out
+    goal = (r["goal_x"], r["goal_y"])
+    m3 = avoidance_metrics(traj, goal, robot_radius, human_radius)
+    out["min_person_dist_m"] = m3["min_person_dist_m"]
+    if r["outcome"] == "collision_human":
+        return out  # the avoidance failed: no bypass, no avoidance time
+    out["bypass_3m"], out["time_3m"] = m3["bypass_distance_m"], m3["avoidance_time_s"]
+    start, route_goal = STANDING_ROUTES[int(r["episode"]) - 100]
+    xy = np.column_stack([traj["x"], traj["y"]])
+    person = np.asarray(traj["humans"], dtype=float)[0, 0]
+    win = detour_window(xy, start, route_goal, person, completed=r["outcome"] == "success")
+    if win is not None:
+        k0, k1 = win
+        out["bypass_distance_m"] = path_length(xy[k0 : k1 + 1])
+        out["avoidance_time_s"] = float(traj["t"][k1] - traj["t"][k0])
+    return out
+
+
+def paper_table3(results, routes, tracker: str, robot_radius: float = 0.2, human_radius: float = 0.25,
+                 default_margin: float = 0.1) -> tuple[Table, dict]:  # fmt: skip
+    """Table 3 as the paper ran it: a person standing on each of the five routes, APF vs the
+    improved A* agent (with ``tracker``), the paper's published values beside ours."""
+    per = {}
     for r, traj in results:
-        if r["scenario"] != "crossing":
-            continue
-        m = {"min_person_dist_m": math.nan, "bypass_distance_m": math.nan, "avoidance_time_s": math.nan}
-        if r["outcome"] != "error" and len(traj["t"]):
-            m = avoidance_metrics(traj, (r["goal_x"], r["goal_y"]), robot_radius, human_radius)
-            if r["outcome"] == "collision_human":
-                m["bypass_distance_m"] = m["avoidance_time_s"] = math.nan
-        per[(r["agent"], r["episode"])] = {**r, **m}
-    rows = []
-    keys = (("min_person_dist_m", "dist"), ("bypass_distance_m", "bypass"), ("avoidance_time_s", "time"))
-    for v in variants:
-        a, b = per[("apf", v)], per[("improved_astar", v)]
-        row = {"variant": str(v)}
-        for key, label in keys:
-            row[f"{label}_apf"], row[f"{label}_improved"] = a[key], b[key]
-            row[f"{label}_red"] = _pct(_reduction(a[key], b[key]))
-        row["outcomes"] = f"{a['outcome']} / {b['outcome']}"
-        rows.append(row)
-    mean = {"variant": "mean (paired)"}
-    for _, label in keys:  # over the variants where both agents have the value
-        both = [
-            r
-            for r in rows
-            if math.isfinite(_nan(r[f"{label}_apf"])) and math.isfinite(_nan(r[f"{label}_improved"]))
-        ]
-        for who in ("apf", "improved"):
-            mean[f"{label}_{who}"] = mean_ci([r[f"{label}_{who}"] for r in both])[0]
-        mean[f"{label}_red"] = _pct(_reduction(mean[f"{label}_apf"], mean[f"{label}_improved"]))
-    mean["outcomes"] = ""
-    rows.append(mean)
-    paper = {"variant": "paper", **{k: SEE_PAPER for k in list(mean)[1:-1]}, "outcomes": ""}
-    paper["dist_apf"], paper["dist_improved"] = (
-        PAPER_SAFE_DISTANCE_M["apf"],
-        PAPER_SAFE_DISTANCE_M["improved_astar"],
-    )
-    paper["dist_red"] = _pct(_reduction(paper["dist_apf"], paper["dist_improved"]))
-    rows.append(paper)
-    headers = {
-        "variant": "variant", "dist_apf": "min dist APF [m]", "dist_improved": "min dist impr. [m]",
-        "dist_red": "dist red.", "bypass_apf": "bypass APF [m]", "bypass_improved": "bypass impr. [m]",
-        "bypass_red": "bypass red.", "time_apf": "avoid. time APF [s]",
-        "time_improved": "avoid. time impr. [s]", "time_red": "time red.", "outcomes": "outcome APF / impr.",
-    }  # fmt: skip
-    f3 = {k: ".3f" for k in headers if k.startswith(("dist_", "bypass_"))}
-    f3.update({k: ".1f" for k in ("time_apf", "time_improved")})
-    table3 = Table(rows, list(headers), headers, title="Table 3", formats=f3)
+        if r["scenario"] == "crossing" and r["episode"] >= 100:
+            per[(r["agent"], r["episode"])] = {**r, **_standing_metrics(r, traj, robot_radius, human_radius)}
+    pub = {row["setup"]: row for row in published()["table3"]}
+    label = _label("improved_astar", tracker)
+    triples = [(str(k + 1), per[("apf", 100 + k)], per[(label, 100 + k)]) for k in routes]
+    metrics = (("min_person_dist_m", "dist"), ("bypass_distance_m", "bypass"), ("avoidance_time_s", "time"))
+    rows = _compare_rows(triples, metrics, [pub.get(k + 1) for k in routes], "apf", "improved")
+    if len(routes) == len(pub):  # the paper's own mean row
+        mean_pub = published()["table3_mean"]
+        for _, m in metrics:
+            for who in ("apf", "improved"):
+                rows[-1][f"paper_{m}_{who}"] = mean_pub[f"{m}_{who}"]
+    for row, (_, a, b) in zip(rows, triples):
+        for who, src in (("apf", a), ("improved", b)):
+            row[f"bypass3_{who}"], row[f"time3_{who}"] = src["bypass_3m"], src["time_3m"]
+    for k in ("bypass3_apf", "bypass3_improved", "time3_apf", "time3_improved"):
+        rows[-1][k] = mean_ci([r[k] for r in rows[:-1]])[0]
+    headers = _compare_headers([("dist", "min dist [m]"), ("bypass", "bypass [m]"), ("time", "avoid. [s]")],
+                               "APF", "impr.", "apf", "improved")  # fmt: skip
+    headers["label"] = "set-up"
+    headers.update({"bypass3_apf": "3 m window bypass APF", "bypass3_improved": "3 m impr.",
+                    "time3_apf": "3 m window time APF", "time3_improved": "3 m impr.",
+                    "outcomes": "outcome APF / impr."})  # fmt: skip
+    fmt = {k: ".3f" for k in headers if "dist_" in k or "bypass" in k}
+    fmt.update({k: ".1f" for k in headers if "time" in k and not k.endswith("_red")})
+    table = Table(rows, list(headers), headers, title=f"Table 3 ({_TRACKER_NAMES[tracker]})", formats=fmt)
+    return table, per
 
-    # Safety-margin sweep: the improved agent with more margin, against APF's clearance.
-    labels = [("apf", "APF", None)]
+
+def paper_margin_sweep(per: dict, routes, margins, tracker: str, default_margin: float) -> tuple[Table, dict]:
+    """The improved agent with more safety margin on the standing-person routes, against APF."""
+    apf = [per[("apf", 100 + k)] for k in routes]
+    ref = {key: mean_ci([e[key] for e in apf])[0]
+           for key in ("min_person_dist_m", "bypass_distance_m", "avoidance_time_s")}  # fmt: skip
+    rows = [{"agent": "APF", "margin": math.nan, "success": f"{sum(e['success'] for e in apf)}/{len(apf)}",
+             "min_dist": ref["min_person_dist_m"], "bypass": ref["bypass_distance_m"],
+             "avoid_time": ref["avoidance_time_s"], "bypass_red": "", "time_red": ""}]  # fmt: skip
     for m in margins:
-        lab = "improved_astar" if m == default_margin else f"improved_astar:safety_margin={m}"
-        labels.append((lab, f"improved A*, margin {m:.2f} m", m))
-    sweep = []
-    for lab, disp, m in labels:
-        eps = [per[(lab, v)] for v in variants if (lab, v) in per]
-        succ = [e for e in eps if e["outcome"] == "success"]
-        sweep.append(
-            {
-                "agent": disp,
-                "margin": m,
-                "success": f"{len(succ)}/{len(eps)}",
-                "min_dist": mean_ci([e["min_person_dist_m"] for e in eps])[0],
-                "length": mean_ci([e["path_length_m"] for e in succ])[0],
-                "time": mean_ci([e["time_to_goal_s"] for e in succ])[0],
-                "bypass": mean_ci([e["bypass_distance_m"] for e in eps])[0],
-                "avoid_time": mean_ci([e["avoidance_time_s"] for e in eps])[0],
-            }
-        )
-    ref = next((s for s in sweep if s["margin"] == default_margin), sweep[1] if len(sweep) > 1 else sweep[0])
-    for s in sweep:
-        s["length_cost"] = _pct(-_reduction(ref["length"], s["length"]))
-        s["time_cost"] = _pct(-_reduction(ref["time"], s["time"]))
-    apf_dist = sweep[0]["min_dist"]
-    match = next((s for s in sweep[1:] if _nan(s["min_dist"]) >= _nan(apf_dist)), None)
-    headers = {
-        "agent": "agent", "success": "success", "min_dist": "mean min dist [m]", "length": "mean length [m]",
-        "time": "mean time [s]", "bypass": "mean bypass [m]", "avoid_time": "mean avoid. time [s]",
-        "length_cost": f"length vs margin {default_margin}", "time_cost": f"time vs margin {default_margin}",
-    }  # fmt: skip
-    fs = {"min_dist": ".3f", "length": ".2f", "time": ".1f", "bypass": ".3f", "avoid_time": ".1f"}
-    sweep_table = Table(sweep, list(headers), headers, title="safety margin sweep", formats=fs)
-    return table3, sweep_table, {"per": per, "match": match, "apf_dist": apf_dist}
+        eps = [per[(_label("improved_astar", tracker, m, default_margin), 100 + k)] for k in routes]
+        row = {"agent": f"improved A*, margin {m:.2f} m", "margin": m,
+               "success": f"{sum(e['success'] for e in eps)}/{len(eps)}",
+               "min_dist": mean_ci([e["min_person_dist_m"] for e in eps])[0],
+               "bypass": mean_ci([e["bypass_distance_m"] for e in eps])[0],
+               "avoid_time": mean_ci([e["avoidance_time_s"] for e in eps])[0]}  # fmt: skip
+        row["bypass_red_v"] = _reduction(ref["bypass_distance_m"], row["bypass"])
+        row["time_red_v"] = _reduction(ref["avoidance_time_s"], row["avoid_time"])
+        row["bypass_red"], row["time_red"] = _pct(row["bypass_red_v"]), _pct(row["time_red_v"])
+        rows.append(row)
+    match = next((r for r in rows[1:] if _nan(r["min_dist"]) >= _nan(ref["min_person_dist_m"])), None)
+    headers = {"agent": "agent", "success": "success", "min_dist": "mean min dist [m]",
+               "bypass": "mean bypass [m]", "avoid_time": "mean avoid. time [s]",
+               "bypass_red": "bypass red. vs APF", "time_red": "time red. vs APF"}  # fmt: skip
+    fmt = {"min_dist": ".3f", "bypass": ".3f", "avoid_time": ".1f"}
+    title = f"safety margin sweep ({_TRACKER_NAMES[tracker]})"
+    return Table(rows, list(headers), headers, title=title, formats=fmt), {"match": match, "apf": ref}
+
+
+def paper_dynamic(results, variants, robot_radius: float = 0.2, human_radius: float = 0.25) -> Table:
+    """The walking person (the ``crossing`` variants): APF and the improved agent with each tracker;
+    not in the paper. Also how far the robot and the person left their straight lines."""
+    from astarlab.envs.scenarios import CROSSING_VARIANTS
+
+    idx = {(r["agent"], r["episode"]): (r, t) for r, t in results if r["scenario"] == "crossing"}
+    rows = []
+    for v in variants:
+        for label in ("apf", *(_label("improved_astar", t) for t in TRACKERS)):
+            r, traj = idx[(label, v)]
+            row = {"variant": str(v), "agent": label, "outcome": r["outcome"], "replans": r["replans"]}
+            m = {"min_person_dist_m": math.nan, "bypass_distance_m": math.nan, "avoidance_time_s": math.nan}
+            row["robot_dev"] = row["person_dev"] = math.nan
+            if r["outcome"] != "error" and len(traj["t"]):
+                m = avoidance_metrics(traj, (r["goal_x"], r["goal_y"]), robot_radius, human_radius)
+                if r["outcome"] == "collision_human":
+                    m["bypass_distance_m"] = m["avoidance_time_s"] = math.nan
+                xy = np.column_stack([traj["x"], traj["y"]])
+                row["robot_dev"] = max_deviation(xy, xy[0], goal=(r["goal_x"], r["goal_y"]))
+                hum = np.asarray(traj["humans"], dtype=float)[:, 0]
+                ang = math.radians(CROSSING_VARIANTS[v]["angle_deg"])
+                row["person_dev"] = max_deviation(hum, hum[0], direction=ang)
+            row.update(m)
+            rows.append(row)
+    headers = {"variant": "variant", "agent": "agent", "outcome": "outcome",
+               "min_person_dist_m": "min dist [m]", "bypass_distance_m": "3 m window bypass [m]",
+               "avoidance_time_s": "3 m window time [s]", "robot_dev": "robot deviation [m]",
+               "person_dev": "person deviation [m]", "replans": "replans"}  # fmt: skip
+    fmt = {"min_person_dist_m": ".3f", "bypass_distance_m": ".2f", "avoidance_time_s": ".1f",
+           "robot_dev": ".2f", "person_dev": ".2f"}  # fmt: skip
+    return Table(rows, list(headers), headers, title="dynamic person (not in the paper)", formats=fmt)
 
 
 def _plot_table1(path, t1info) -> None:
@@ -1587,8 +1827,9 @@ def _plot_table1(path, t1info) -> None:
     fig, ax = plt.subplots(figsize=(5.5, 7.5))
     _draw_map(ax, grid.inflate(t1info["robot_radius"]))
     _draw_map(ax, grid)
-    colours = plt.colours("viridis", np.linspace(0, 0.9, len(t1info["paths"])))
-    for (name, pts), col in zip(t1info["paths"].items(), colours):
+    paths = {k: v for k, v in t1info["paths"].items()}
+    colours = plt.colours("viridis", np.linspace(0, 0.9, len(paths)))
+    for (name, pts), col in zip(paths.items(), colours):
         style = dict(color="tab:red", lw=1.0) if name.startswith("traditional") else dict(color=col, lw=1.6)
         ax.plot(pts[:, 0], pts[:, 1], "-", label=name, **style)
         if not name.startswith("traditional"):
@@ -1603,6 +1844,9 @@ def _plot_table1(path, t1info) -> None:
     plt.close(fig)
 
 
+_RUN_COLOURS = ("tab:red", "tab:green", "tab:orange", "tab:blue", "tab:purple", "tab:brown")
+
+
 def _plot_runs(path, results, grid, keys, panels, title, people=False) -> None:
     plt = _plt()
     n = len(panels)
@@ -1611,31 +1855,25 @@ def _plot_runs(path, results, grid, keys, panels, title, people=False) -> None:
     aspect = 1.0 if grid is None else grid.height / grid.width
     fig, axes = plt.subplots(nrows, cols, figsize=(3.2 * cols, 3.2 * aspect * nrows + 0.8), squeeze=False)
     idx = {(r["scenario"], r["agent"], r["episode"]): (r, t) for r, t in results}
-    colours = {"astar": "tab:red", "improved_astar": "tab:green", "apf": "tab:blue"}
     for ax, (scenario, ep, label) in zip(axes.flat, panels):
         _draw_map(ax, grid)
-        for agent in keys:
+        for agent, colour in zip(keys, _RUN_COLOURS):
             hit = idx.get((scenario, agent, ep))
             if hit is None or not len(hit[1]["x"]):
                 continue
             r, t = hit
-            ax.plot(
-                t["x"],
-                t["y"],
-                "-",
-                lw=1.2,
-                color=colours.get(agent, "grey"),
-                label=f"{agent} ({r['outcome']})",
-            )
+            ax.plot(t["x"], t["y"], "-", lw=1.2, color=colour, label=f"{agent} ({r['outcome']})")
             ax.plot(t["x"][0], t["y"][0], "o", ms=4, color="k")
             ax.plot(r["goal_x"], r["goal_y"], "*", ms=9, color="gold", mec="k", mew=0.4)
             if people and t["humans"].shape[1]:
                 for j in range(t["humans"].shape[1]):
-                    ax.plot(t["humans"][:, j, 0], t["humans"][:, j, 1], ":", lw=1.0, color="tab:purple")
+                    hx, hy = t["humans"][:, j, 0], t["humans"][:, j, 1]
+                    ax.plot(hx, hy, ":", lw=1.0, color="tab:purple")
+                    ax.plot(hx[0], hy[0], "o", ms=6, mfc="none", color="tab:purple")
         ax.set_title(label, fontsize=8)
         ax.set_aspect("equal")
         ax.tick_params(labelsize=6)
-        ax.legend(fontsize=6, loc="lower left")
+        ax.legend(fontsize=5, loc="lower left")
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     fig.suptitle(title, fontsize=10)
@@ -1644,135 +1882,250 @@ def _plot_runs(path, results, grid, keys, panels, title, people=False) -> None:
     plt.close(fig)
 
 
-def suite_paper(
-    seed: int = 0, workers: int = 2, out=None, quick: bool = False, progress: bool = True,
-    margins: Sequence[float] = SAFETY_MARGINS, person_reacts: bool = True,
-) -> dict:  # fmt: skip
-    """Reproduce the paper's Tables 1-3 and write ``TABLES.md`` plus figures into ``out``.
+def _goal(text: str, measured: str, ok: bool | None) -> dict:
+    return {"goal": text, "measured": measured, "met": "–" if ok is None else ("yes" if ok else "**no**")}
 
-    ``quick=True`` (the CLI's ``--paper-quick``) drives two Table 2 pairs, two crossing variants and
-    two margins, for tests. ``person_reacts=False`` makes the crossing person ignore the robot (the
-    robot must do all the avoiding; the default keeps the env's social-force person, who also
-    steers clear of the robot, as a real pedestrian does). Returns ``{"out", "markdown", "table1",
-    "table2", "table3", "margins", "episodes", "wall_s"}``.
+
+def _t3_goals(t3: Table, sweep_info: dict, who: str) -> list[dict]:
+    m3 = t3.rows[-1]
+    byp = _reduction(m3["bypass_apf"], m3["bypass_improved"])
+    tim = _reduction(m3["time_apf"], m3["time_improved"])
+    succ = [o.split(" / ") for o in (r["outcomes"] for r in t3.rows[:-1])]
+    n_apf, n_imp, n = sum(a == "success" for a, _ in succ), sum(b == "success" for _, b in succ), len(succ)
+    goals = [
+        _goal(f"Table 3 standing person, {who}: mean bypass >= 30 % shorter than APF", _pct(byp), byp >= 30),
+        _goal(f"Table 3 standing person, {who}: mean avoidance time >= 40 % shorter than APF", _pct(tim),
+              tim >= 40),
+        _goal(f"Table 3 standing person, {who}: {n}/{n} successes each",
+              f"APF {n_apf}/{n}, improved {n_imp}/{n}", n_apf == n and n_imp == n),
+    ]  # fmt: skip
+    match = sweep_info["match"]
+    text = f"Table 3 standing person, {who}: a margin with clearance >= APF's keeps >= 25 % shorter bypass"
+    if match is None:
+        goals.append(_goal(text, "no swept margin reaches APF's clearance", False))
+    else:
+        goals.append(_goal(text, f"margin {match['margin']:.2f} m: bypass {match['bypass_red']}, "
+                                 f"time {match['time_red']}", _nan(match["bypass_red_v"]) >= 25))  # fmt: skip
+    return goals
+
+
+def paper_goals(t1_ratios: Table, t2: Table, t3s: dict, wall_s: float | None, complete: bool = True) -> Table:
+    """The issue's goals for the paper suite, each with what this run measured and whether it holds.
+
+    ``t2`` is the stop-and-turn Table 2; ``t3s`` maps each tracker to its ``(Table 3, sweep info)``.
     """
-    from astarlab.envs.scenarios import TABLE2_PAIRS
+    goals = []
+    pairs, mean = t2.rows[:-1], t2.rows[-1]
+    fewer = [r["turns_improved"] < r["turns_astar"] for r in pairs]
+    never_longer = [r["length_improved"] <= r["length_astar"] + 1e-9 for r in pairs]
+    turn_red = _reduction(mean["turns_astar"], mean["turns_improved"])
+    time_red = _reduction(mean["time_astar"], mean["time_improved"])
+    goals.append(_goal("Table 2 stop-and-turn: improved has fewer turns than A* on every pair",
+                       f"{sum(fewer)}/{len(fewer)} pairs", all(fewer)))  # fmt: skip
+    goals.append(_goal("Table 2 stop-and-turn: mean turn reduction >= 50 %", _pct(turn_red), turn_red >= 50))
+    goals.append(_goal("Table 2 stop-and-turn: mean time reduction >= 15 %", _pct(time_red), time_red >= 15))
+    goals.append(_goal("Table 2 stop-and-turn: improved never drives longer than A*",
+                       f"{sum(never_longer)}/{len(never_longer)} pairs", all(never_longer)))  # fmt: skip
+    for tracker, (t3, sweep_info) in t3s.items():
+        goals += _t3_goals(t3, sweep_info, _TRACKER_NAMES[tracker])
+    worst = max(r["improved"] for r in t1_ratios.rows)
+    goals.append(_goal("Table 1: improved ÷ any-angle optimum <= 1.02 on every Table 2 pair",
+                       f"max {worst:.4f}", worst <= 1.02))  # fmt: skip
+    goals.append(_goal("any-angle optimum exact on >= 1,000 random small grids against brute force",
+                       "checked by tests/test_anyangle.py (make test), not by this run", None))  # fmt: skip
+    if wall_s is not None:
+        ok = wall_s <= 120 if complete else None
+        goals.append(_goal("make paper <= 2 min", f"{wall_s:.0f} s (this run)", ok))
+    headers = {"goal": "goal", "measured": "measured", "met": "met"}
+    table = Table(goals, list(headers), headers, title="goals")
+    if not complete:
+        for g in table.rows:
+            g["met"] = "– (reduced run)"
+    return table
 
-    out = _check_out(Path("results") / "paper" if out is None else out)
-    t_start = time.perf_counter()
-    pairs = list(range(len(TABLE2_PAIRS)))[: 2 if quick else None]
-    variants = list(range(5))[: 2 if quick else None]
-    margins = tuple(float(m) for m in margins)[: 2 if quick else None]
-    default_margin = float(_agent_default("improved_astar", "safety_margin", 0.1))
-    if default_margin not in margins:
-        margins = (default_margin, *margins)
-    if not isinstance(workers, (int, np.integer)) or workers <= 0:
-        raise EvaluationError(f"workers must be a positive integer, got {workers!r}")
-    specs = [parse_agent(n) for n in ("astar", "improved_astar", "apf")]
-    _validate(specs, "lab", 1, 0, 1, scenario_config("lab", 0, None))
-    _validate(specs[1:], "crossing", 1, None, 1, scenario_config("crossing", None, None))
-    grid = _lab_grid()
+
+def _crossing_radii() -> tuple[float, float, object]:
     env = make_env(scenario_config("crossing", None, {"crossing_variant": 0}))
     try:
         env.reset(seed=0)
-        hr = _human_radius(env)
-        rr = _robot_radius(env)
-        cross_grid = env.unwrapped.static_map
+        return _human_radius(env), _robot_radius(env), env.unwrapped.static_map
     finally:
         env.close()
 
-    t1, t1info = paper_table1(grid, robot_radius=rr)
-    tasks = _paper_tasks(seed, pairs, variants, margins, default_margin, person_reacts)
-    results = _execute(tasks, int(workers), progress, desc="paper")
-    t2 = paper_table2(results, grid, pairs, rr + default_margin)
-    t3, sweep, info3 = paper_table3(results, variants, margins, default_margin, rr, hr)
-    rows = [r for r, _ in results]
-    write_episodes(out, rows)
 
-    _plot_table1(out / "fig7_8_table1_layers.png", t1info)
-    _plot_runs(
-        out / "fig9_10_table2_trajectories.png",
-        results,
-        grid,
-        ("astar", "improved_astar"),
-        [("lab", p, f"pair {p + 1}") for p in pairs],
-        "Figure 9/10 analogue: driven paths, A* vs improved A*",
-    )
-    _plot_runs(out / "fig_table3_crossing.png", results, cross_grid, ("apf", "improved_astar"),
-               [("crossing", v, f"crossing variant {v}") for v in variants],
-               "Table 3: APF vs improved A* meeting a person (dotted: person)", people=True)  # fmt: skip
-
-    match = info3["match"]
-    if match is not None:
-        verdict = (
-            f"The smallest margin whose mean clearance reaches APF's ({_nan(info3['apf_dist']):.3f} m) is "
-            f"**{match['margin']:.2f} m** (mean {_nan(match['min_dist']):.3f} m); it costs "
-            f"{match['length_cost']} path length and {match['time_cost']} time against the default "
-            f"margin {default_margin:.2f} m (positive = longer/slower)."
-        )
-    else:
-        verdict = (
-            f"No swept margin ({', '.join(f'{m:.2f}' for m in margins)} m) reaches APF's mean clearance "
-            f"({_nan(info3['apf_dist']):.3f} m); see the rows above for the trend and its cost."
-        )
-    if person_reacts:
-        person_note = (
-            "The person follows the env's social-force model and also steers clear of the robot\n"
-            "(`humans_react_to_robot=True`, as a real pedestrian would), so part of the avoidance is theirs."
-        )
-    else:
-        person_note = (
-            "The person ignores the robot (`humans_react_to_robot=False`): the robot does all the avoiding."
-        )
-    wall = time.perf_counter() - t_start
-    md = "\n".join(
-        [
-            "# Reproducing the paper's Tables 1-3",
+def _paper_markdown(parts: dict) -> str:
+    """``TABLES.md`` from the suite's tables and notes (see :func:`suite_paper`)."""
+    p = parts
+    t1info = p["t1info"]
+    lo, hi = t1info["inflection_range"]
+    astar_infl = p["table1"].rows[0]["inflection_points"]
+    sections = [
+        "# Reproducing the paper's Tables 1-3",
+        "",
+        f"Produced by `astarlab-evaluate --suite paper{' --paper-quick' if p['quick'] else ''} "
+        f"--seed {p['seed']}` in {p['wall_s']:.0f} s. Per-run rows: `episodes.csv` / `episodes.json`.",
+        "",
+        "The \"paper\" columns are the paper's published numbers (`paper_published.json`, transcribed",
+        "with its provenance). Our lab is a generated 10 m x 7 m room, not the paper's laboratory, so",
+        "absolute values cannot match; the protocol (pairs, routes, person, metrics) was fixed before any",
+        "run and is not tuned toward the published numbers.",
+        "",
+        "## Goals",
+        "",
+        p["goals"].to_markdown(),
+        "",
+        PAPER_DEFINITIONS,
+        f"## Table 1 -- loop iterative optimization, lab map, {t1info['start']} -> {t1info['goal']}",
+        "",
+        f"Planned on the lab map inflated by the robot radius ({t1info['robot_radius']} m). The paper's",
+        "three published columns (traditional A*, improved after 1 and 2 iterations) stand beside the",
+        "rows of the same name. Figure: `fig7_8_table1_layers.png`.",
+        "",
+        p["table1"].to_markdown(),
+        "",
+        f"The any-angle optimum of this pair is {t1info['optimum_m']:.3f} m. **Why our length gain is",
+        "small:** our A* is exact 8-connected (straight 1, diagonal sqrt 2), so its path is a shortest",
+        "8-connected path. A straight leg at angle theta to the grid costs |dx| + (sqrt 2 - 1)|dy| on the",
+        "grid against its Euclidean length; the ratio is largest at theta = 22.5 deg, 1/cos(22.5 deg) =",
+        "1.0824, so an exact 8-connected path is at most 8.2 % longer than the optimum, and no",
+        "post-processing can remove more than 1 - cos(22.5 deg) = 7.6 % of its length. The paper's",
+        "17.302 -> 14.895 m (-13.9 %) implies a non-optimal A* (the extra rows show weighted and 4-connected",
+        "baselines that leave more to remove). **Tie-breaking:** the optimal 8-connected paths of this pair",
+        f"all have the same length but between {lo} and {hi} inflection points (ours: {astar_infl}); an A*",
+        "inflection count depends on its tie-break and means little without it.",
+        "",
+        p["ratios"].to_markdown(),
+        "",
+    ]
+    for tracker in TRACKERS:
+        sections += [
+            f"## Table 2 -- the Table 2 pairs driven in the env (no people), {_TRACKER_NAMES[tracker]}",
             "",
-            f"Produced by `astarlab-evaluate --suite paper{' --paper-quick' if quick else ''} --seed {seed}` "
-            f"in {wall:.0f} s. Per-run rows: `episodes.csv` / `episodes.json`.",
-            "",
-            "**About the \"paper\" rows/columns.** We could not transcribe the paper's tables reliably,",
-            "so every published cell says \"see paper\" except the two numbers the paper states in its text:",
-            "a minimum safe distance of 13 cm for the improved A* against 26 cm for APF (Table 3).",
-            "",
-            PAPER_DEFINITIONS,
-            f"## Table 1 -- loop iterative optimization, lab map, {t1info['start']} -> {t1info['goal']}",
-            "",
-            f"Planned on the lab map inflated by the robot radius ({rr} m).",
-            "Figure: `fig7_8_table1_layers.png`.",
-            "",
-            t1.to_markdown(),
-            "",
-            "## Table 2 -- the paper's start/goal pairs driven in the env (no people)",
-            "",
-            "Agents `astar` and `improved_astar` (default safety margin "
-            f"{default_margin} m), start heading towards the goal.",
+            f"Agents `{_label('astar', tracker)}` and `{_label('improved_astar', tracker)}` (safety margin "
+            f"{p['default_margin']} m), start heading towards the goal. Planned columns: the paths on the",
+            "agents' planning map (lab inflated by robot radius + margin).",
             "Figure: `fig9_10_table2_trajectories.png`.",
             "",
-            t2.to_markdown(),
+            p["table2"][tracker].to_markdown(),
             "",
-            "## Table 3 -- crossing a person: APF vs improved A*",
+        ]
+    for tracker in TRACKERS:
+        sweep, info = p["sweep"][tracker]
+        match = info["match"]
+        if match is not None:
+            verdict = (
+                "The smallest margin whose mean clearance reaches APF's "
+                f"({_nan(info['apf']['min_person_dist_m']):.3f} m) is **{match['margin']:.2f} m** (mean "
+                f"{_nan(match['min_dist']):.3f} m); against APF its bypass is {match['bypass_red']} and its "
+                f"avoidance time {match['time_red']} (positive = shorter)."
+            )
+        else:
+            verdict = "No swept margin reaches APF's mean clearance; see the rows above for the trend."
+        sections += [
+            f"## Table 3 -- a person standing in the way: APF vs improved A*, {_TRACKER_NAMES[tracker]}",
             "",
-            "The five `crossing` variants: one person walks across the robot's way.",
-            person_note,
-            "Figure: `fig_table3_crossing.png`.",
+            "Five straight routes through the crossing room (`astarlab.envs.scenarios.STANDING_ROUTES`),",
+            "a person standing still at each route's midpoint. Figure: `fig_table3_standing.png`.",
             "",
-            t3.to_markdown(),
+            p["table3"][tracker].to_markdown(),
             "",
-            "### Safety margin sweep (crossing variants)",
-            "",
-            "The improved A* agent with its safety margin (extra inflation of the static map and of the",
-            "people its lidar sees) raised. Costs are against the default margin; positive = longer/slower.",
+            f"### Safety margin sweep (standing person, {_TRACKER_NAMES[tracker]})",
             "",
             sweep.to_markdown(),
             "",
             verdict,
             "",
         ]
-    )  # fmt: skip
+    sections += [
+        "## Dynamic person (not in the paper): the five `crossing` variants",
+        "",
+        p["person_note"],
+        "Figure: `fig_table3_crossing.png`.",
+        "",
+        p["dynamic"].to_markdown(),
+        "",
+    ]
+    return "\n".join(sections)
+
+
+def suite_paper(
+    seed: int = 0, workers: int = 2, out=None, quick: bool = False, progress: bool = True,
+    margins: Sequence[float] = SAFETY_MARGINS, person_reacts: bool = True,
+) -> dict:  # fmt: skip
+    """Reproduce the paper's Tables 1-3 and write ``TABLES.md`` plus figures into ``out``.
+
+    Table 1 on the lab map; Table 2 on the lab with both trackers (:data:`TRACKERS`); Table 3 with a
+    person standing on each of the five :data:`~astarlab.envs.scenarios.STANDING_ROUTES` (APF vs the
+    improved agent with each tracker, and the safety-margin sweep); the walking person of the
+    ``crossing`` variants as a labelled extra table. ``quick=True`` (the CLI's ``--paper-quick``)
+    drives two pairs, two routes, two variants and two margins, for tests. ``person_reacts=False``
+    makes the walking person ignore the robot. Returns ``{"out", "markdown", "table1", "ratios",
+    "table2", "table3", "margins", "dynamic", "goals", "episodes", "wall_s"}`` (``table2``,
+    ``table3`` and ``margins`` map each tracker to its table).
+    """
+    from astarlab.envs.scenarios import STANDING_ROUTES, TABLE2_PAIRS
+
+    out = _check_out(Path("results") / "paper" if out is None else out)
+    t_start = time.perf_counter()
+    n = 2 if quick else None
+    pairs = list(range(len(TABLE2_PAIRS)))[:n]
+    routes = list(range(len(STANDING_ROUTES)))[:n]
+    variants = list(range(5))[:n]
+    margins = tuple(float(m) for m in margins)[:n]
+    default_margin = float(_agent_default("improved_astar", "safety_margin", 0.1))
+    if default_margin not in margins:
+        margins = (default_margin, *margins)
+    if not isinstance(workers, (int, np.integer)) or workers <= 0:
+        raise EvaluationError(f"workers must be a positive integer, got {workers!r}")
+    specs = [parse_agent(lab) for lab in dict.fromkeys(_label(a, t) for a in ("astar", "improved_astar", "apf")
+                                                       for t in TRACKERS)]  # fmt: skip
+    _validate(specs, "lab", 1, 0, 1, scenario_config("lab", 0, None))
+    grid = _lab_grid()
+    hr, rr, cross_grid = _crossing_radii()
+
+    t1, t1info = paper_table1(grid, robot_radius=rr)
+    ratios = paper_optimum_ratios(grid, rr)
+    tasks = _paper_tasks(seed, pairs, routes, variants, margins, default_margin, person_reacts)
+    results = _execute(tasks, int(workers), progress, desc="paper")
+    t2 = {t: paper_table2(results, grid, pairs, rr + default_margin, t) for t in TRACKERS}
+    t3, sweep = {}, {}
+    for t in TRACKERS:
+        t3[t], per = paper_table3(results, routes, t, rr, hr, default_margin)
+        sweep[t] = paper_margin_sweep(per, routes, margins, t, default_margin)
+    dynamic = paper_dynamic(results, variants, rr, hr)
+    rows = [r for r, _ in results]
+    write_episodes(out, rows)
+
+    _plot_table1(out / "fig7_8_table1_layers.png", t1info)
+    keys = [_label(a, t) for t in TRACKERS for a in ("astar", "improved_astar")]
+    _plot_runs(out / "fig9_10_table2_trajectories.png", results, grid, keys,
+               [("lab", p, f"pair {p + 1}") for p in pairs],
+               "Figure 9/10 analogue: driven paths, A* vs improved A*, both trackers")  # fmt: skip
+    keys3 = ["apf", *(_label("improved_astar", t) for t in TRACKERS)]
+    _plot_runs(out / "fig_table3_standing.png", results, cross_grid, keys3,
+               [("crossing", 100 + r, f"route {r + 1}") for r in routes],
+               "Table 3: APF vs improved A* passing a standing person (circle)", people=True)  # fmt: skip
+    _plot_runs(out / "fig_table3_crossing.png", results, cross_grid, keys3,
+               [("crossing", v, f"crossing variant {v}") for v in variants],
+               "Dynamic person: APF vs improved A* meeting a walking person", people=True)  # fmt: skip
+
+    if person_reacts:
+        person_note = ("The person follows the env's social-force model and also steers clear of the robot\n"
+                       "(`humans_react_to_robot=True`, as a real pedestrian would), so part of the avoidance "
+                       "is theirs.")  # fmt: skip
+    else:
+        person_note = ("The person ignores the robot (`humans_react_to_robot=False`): the robot does all the "
+                       "avoiding.")  # fmt: skip
+    wall = time.perf_counter() - t_start
+    goals = paper_goals(ratios, t2["stop_and_turn"], {t: (t3[t], sweep[t][1]) for t in TRACKERS}, wall,
+                        complete=not quick)  # fmt: skip
+    md = _paper_markdown({"table1": t1, "t1info": t1info, "ratios": ratios, "table2": t2, "table3": t3,
+                          "sweep": sweep, "dynamic": dynamic, "goals": goals, "quick": quick, "seed": seed,
+                          "wall_s": wall, "default_margin": default_margin,
+                          "person_note": person_note})  # fmt: skip
     (out / "TABLES.md").write_text(md)
-    return {"out": out, "markdown": md, "table1": t1, "table2": t2, "table3": t3, "margins": sweep,
+    return {"out": out, "markdown": md, "table1": t1, "ratios": ratios, "table2": t2, "table3": t3,
+            "margins": {t: s for t, (s, _) in sweep.items()}, "dynamic": dynamic, "goals": goals,
             "episodes": rows, "wall_s": wall}  # fmt: skip
 
 

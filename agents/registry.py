@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import importlib
 
-__all__ = ["AGENT_NAMES", "agent_params", "make_agent"]
+__all__ = ["AGENT_NAMES", "agent_defaults", "agent_params", "make_agent"]
 
 # name -> (module, class, parameters fixed by the name)
 _BUILTIN = {
@@ -65,6 +65,16 @@ def agent_params(name: str) -> list[str]:
     mod = _rl_module(name)
     cls = getattr(mod, _RL[name], None)
     return sorted(getattr(cls, "PARAMS", {}))
+
+
+def agent_defaults(name: str) -> dict:
+    """The default value of every parameter :func:`agent_params` lists (RL agents: as declared)."""
+    _check_name(name)
+    if name in _BUILTIN:
+        params = _builtin_class(name).PARAMS
+    else:
+        params = getattr(getattr(_rl_module(name), _RL[name], None), "PARAMS", {})
+    return {k: params[k] for k in agent_params(name)}
 
 
 def _check_name(name) -> None:

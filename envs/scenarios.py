@@ -61,10 +61,12 @@ __all__ = [
     "SCENARIOS",
     "SCENARIO_DEFAULTS",
     "Scenario",
+    "STANDING_ROUTES",
     "TABLE2_PAIRS",
     "lab_map",
     "make_scenario",
     "scenario_names",
+    "standing_person",
 ]
 
 BEHAVIOURS = ("crossing", "random", "static")
@@ -723,6 +725,17 @@ CROSSING_VARIANTS: tuple[dict, ...] = (
     {"angle_deg": 90.0, "cross_x": -0.5, "dt": -1.5},  # perpendicular, person slightly ahead of the robot
 )
 CROSSING_START = (-4.0, 0.0, 0.0)
+#: Table 3 as the paper ran it (its Figs. 11-12): a person *standing* in the robot's way.
+#: Five straight start -> goal routes through the crossing room, fixed by one rule before any
+#: run: each keeps at least 0.4 m from every static obstacle, and the person stands on the
+#: route at its midpoint (:func:`standing_person`). Metres, crossing-room frame.
+STANDING_ROUTES: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = (
+    ((-4.0, 0.0), (4.0, 0.0)),  # west -> east along the room's axis
+    ((4.0, -1.0), (-4.0, -1.0)),  # east -> west, south of the axis
+    ((0.0, -2.3), (0.0, 2.3)),  # south -> north across the room
+    ((-3.5, 1.8), (3.5, -1.8)),  # north-west -> south-east diagonal
+    ((-2.0, -2.2), (2.0, 2.2)),  # south-west -> north-east diagonal
+)
 CROSSING_GOAL = (4.0, 0.0)
 _CROSSING_GRID = None
 
@@ -789,6 +802,21 @@ def _crossing(rng, cfg, start=None, goal=None) -> Scenario:
     delay = max(0.0, t_robot + v["dt"] - half / speed)
     human = HumanSpec(np.stack([p, q]), speed, "crossing", loop=False, start_delay=round(delay, 6))
     return Scenario("crossing", grid, start, goal, [human], meta={"crossing_variant": variant})
+
+
+def standing_person(route: int) -> tuple[tuple[float, float, float], tuple[float, float], list[HumanSpec]]:
+    """Reset options of the standing-person set-up ``route`` (0..4 of :data:`STANDING_ROUTES`).
+
+    Returns ``(start pose heading to the goal, goal, [one static person at the route's
+    midpoint])``, for ``env.reset(options={"start": ..., "goal": ..., "humans": ...})`` in the
+    ``"crossing"`` scenario.
+    """
+    n = len(STANDING_ROUTES)
+    if isinstance(route, bool) or not isinstance(route, (int, np.integer)) or not 0 <= route < n:
+        raise ValueError(f"standing route must be an integer 0..{n - 1}, got {route!r}")
+    (sx, sy), (gx, gy) = STANDING_ROUTES[int(route)]
+    mid = np.array([[(sx + gx) / 2.0, (sy + gy) / 2.0]])
+    return (sx, sy, math.atan2(gy - sy, gx - sx)), (gx, gy), [HumanSpec(mid, 0.0, "static", loop=False)]
 
 
 #: Named generators: ``name -> f(rng, config, start=None, goal=None) -> Scenario``.

@@ -179,15 +179,23 @@ def test_paper_suite_reduced_mode_writes_all_three_tables(tmp_path):
     res = _cli("--suite", "paper", "--paper-quick", "--out", str(tmp_path), "--no-progress", "--workers", "2")
     assert res.returncode == 0, res.stderr
     md = (tmp_path / "TABLES.md").read_text()
-    for title in ("## Table 1", "## Table 2", "## Table 3", "Safety margin sweep"):
+    for title in ("## Goals", "## Table 1", "## Table 2", "## Table 3", "Safety margin sweep", "Dynamic person"):
         assert title in md
-    assert "see paper" in md and "0.130" in md and "0.260" in md  # the two published safe distances
-    for fig in ("fig7_8_table1_layers.png", "fig9_10_table2_trajectories.png", "fig_table3_crossing.png"):
+    assert "see paper" not in md
+    for published in ("17.302", "15.515", "14.895", "9.22", "61.1", "2.950", "25.3"):  # Tables 1, 2, 3
+        assert published in md, published
+    for fig in ("fig7_8_table1_layers.png", "fig9_10_table2_trajectories.png", "fig_table3_standing.png",
+                "fig_table3_crossing.png"):  # fmt: skip
         assert (tmp_path / fig).read_bytes()[:8] == PNG_MAGIC
     rows = json.loads((tmp_path / "episodes.json").read_text())
     assert {r["scenario"] for r in rows} == {"lab", "crossing"}
+    assert not [r["error"] for r in rows if r["outcome"] == "error"]
     assert all(r["humans"] == 0 for r in rows if r["scenario"] == "lab")
     assert all(r["humans"] == 1 for r in rows if r["scenario"] == "crossing")
+    agents = {r["agent"] for r in rows}
+    assert {"astar:tracker=stop_and_turn", "improved_astar:tracker=stop_and_turn", "apf"} <= agents
+    standing = [r for r in rows if r["scenario"] == "crossing" and r["episode"] >= 100]
+    assert standing and all(r["outcome"] == "success" for r in standing if r["agent"] == "apf")
 
 
 def test_paper_table1_layers_shorten_the_astar_path():

@@ -2077,8 +2077,8 @@ def suite_paper(
         margins = (default_margin, *margins)
     if not isinstance(workers, (int, np.integer)) or workers <= 0:
         raise EvaluationError(f"workers must be a positive integer, got {workers!r}")
-    specs = [parse_agent(lab) for lab in dict.fromkeys(_label(a, t) for a in ("astar", "improved_astar", "apf")
-                                                       for t in TRACKERS)]  # fmt: skip
+    labels = dict.fromkeys(_label(a, t) for a in ("astar", "improved_astar", "apf") for t in TRACKERS)
+    specs = [parse_agent(lab) for lab in labels]
     _validate(specs, "lab", 1, 0, 1, scenario_config("lab", 0, None))
     grid = _lab_grid()
     hr, rr, cross_grid = _crossing_radii()

@@ -179,7 +179,8 @@ def test_paper_suite_reduced_mode_writes_all_three_tables(tmp_path):
     res = _cli("--suite", "paper", "--paper-quick", "--out", str(tmp_path), "--no-progress", "--workers", "2")
     assert res.returncode == 0, res.stderr
     md = (tmp_path / "TABLES.md").read_text()
-    for title in ("## Goals", "## Table 1", "## Table 2", "## Table 3", "Safety margin sweep", "Dynamic person"):
+    for title in ("## Goals", "## Table 1", "## Table 2", "## Table 3", "Safety margin sweep",
+                  "Dynamic person"):
         assert title in md
     assert "see paper" not in md
     for published in ("17.302", "15.515", "14.895", "9.22", "61.1", "2.950", "25.3"):  # Tables 1, 2, 3

@@ -12,10 +12,24 @@ than the margin to a wall), the start is snapped to the nearest free inflated ce
 snapped the same way, and the true goal is appended when it is at least ``robot_radius``
 from every static obstacle. The path's first point is the pose itself.
 
-**Tracking** is regulated pure pursuit with rotate-to-heading
-(:mod:`astarlab.agents.controller`; every :class:`~astarlab.agents.controller.RPPParams`
-name is a parameter of this agent). Within ``goal_tolerance`` of the goal it returns a zero
-action.
+**Tracking** (``tracker``) turns the path into ``(v, omega)``; everything else below
+(replanning, waiting, back-off, collision monitor, costmap) is the same for both trackers.
+
+* ``"pure_pursuit"`` (default) -- regulated pure pursuit with rotate-to-heading
+  (:mod:`astarlab.agents.controller`; every :class:`~astarlab.agents.controller.RPPParams`
+  name is a parameter of this agent).
+* ``"stop_and_turn"`` -- the paper's motion (:mod:`astarlab.agents.stop_and_turn`): collinear
+  vertices of the path are merged (within ``collinear_tolerance``, 0.01 m), then the robot
+  turns in place towards the next vertex (at up to ``rotate_to_heading_angular_vel``, the
+  angular acceleration limited by ``max_angular_accel`` and the robot's ``alpha_max``) until
+  its heading is within ``vertex_yaw_tolerance`` (0.02 rad), drives straight along the segment
+  (at up to ``desired_linear_vel``, braking with the robot's ``a_max`` so that it stops at the
+  vertex; heading corrections only to stay on the segment) and counts the vertex reached within
+  ``vertex_xy_tolerance`` (0.03 m) or once past it. A heading error above
+  ``angular_dist_threshold`` (0.3 rad) while driving (the robot was displaced) makes it stop and
+  turn again. Every direction change of the plan is thus one stop-and-turn.
+
+Within ``goal_tolerance`` of the goal the agent returns a zero action.
 
 **People** (the paper's Fig. 11). Every step the lidar scan updates a
 :class:`~astarlab.agents.costmap.DynamicCostmap`: hits the static map does not explain are
@@ -73,10 +87,12 @@ from ..planners.grid import OccupancyGrid
 from .base import Agent
 from .controller import RegulatedPurePursuit, RPPParams, _point_at
 from .costmap import DynamicCostmap
+from .stop_and_turn import StopAndTurn
 
 __all__ = ["PlannerAgent"]
 
 METHODS = ("improved", "astar", "theta_star")
+TRACKERS = ("pure_pursuit", "stop_and_turn")
 _AGENT_NAMES = {"improved": "improved_astar", "astar": "astar", "theta_star": "theta_star"}
 
 _RPP_DEFAULTS = {name: getattr(RPPParams(), name) for name in RPPParams.names()}
@@ -113,8 +129,14 @@ class PlannerAgent(Agent):
         "safety_margin": 0.1,
         "snap_radius": 0.6,
         "plan_kwargs": None,
+        "tracker": "pure_pursuit",
         **_RPP_DEFAULTS,
         "arc_clearance": None,  # None: robot_radius + 0.3 * safety_margin
+        # stop-and-turn tracker
+        "vertex_xy_tolerance": 0.03,
+        "vertex_yaw_tolerance": 0.02,
+        "angular_dist_threshold": 0.3,
+        "collinear_tolerance": 0.01,
         # dynamic layer
         "person_radius": 0.25,
         "decay_time": 0.4,
@@ -158,10 +180,14 @@ class PlannerAgent(Agent):
             raise ValueError(f"unknown planning method {p['method']!r}; valid methods: {list(METHODS)}")
         self.method = p["method"]
         self.name = _AGENT_NAMES[self.method]
+        if p["tracker"] not in TRACKERS:
+            raise ValueError(f"unknown tracker {p['tracker']!r}; valid trackers: {list(TRACKERS)}")
         for key in ("safety_margin", "snap_radius", "person_radius", "decay_time", "replan_check_dist",
                     "replan_period", "rejoin_dist", "window_margin", "stop_dist", "time_before_collision",
                     "collision_margin", "backoff_speed", "block_patience", "detour_factor",
-                    "detour_allowance", "commit_time", "accept_any_after", "standing_accept_after"):
+                    "detour_allowance", "commit_time", "accept_any_after", "standing_accept_after",
+                    "vertex_xy_tolerance", "vertex_yaw_tolerance", "angular_dist_threshold",
+                    "collinear_tolerance"):
             val = p[key]
             if not isinstance(val, (int, float)) or not math.isfinite(val) or val < 0:
                 raise ValueError(f"parameter {key} must be a finite number >= 0, got {val!r}")
@@ -172,7 +198,7 @@ class PlannerAgent(Agent):
         self._rpp_params = RPPParams(**rpp)
         self._costmap: DynamicCostmap | None = None
         self._map_ref = None
-        self.controller: RegulatedPurePursuit | None = None
+        self.controller: RegulatedPurePursuit | StopAndTurn | None = None
         self.failed_replans = 0
         self.waiting = False
 
@@ -203,11 +229,26 @@ class PlannerAgent(Agent):
             self.robot_radius + 0.3 * p["safety_margin"] if cc is None else float(cc)
         )
         self._clearance = clearance
-        self.controller = RegulatedPurePursuit(self._rpp_params, clearance, static.origin, res)
+        if p["tracker"] == "stop_and_turn":
+            cfg = self.unwrapped.config
+            self.controller = StopAndTurn(
+                self._rpp_params,
+                max_linear_accel=float(cfg.get("a_max", 1.0)),
+                max_angular_accel=float(cfg.get("alpha_max", math.inf)),
+                vertex_xy_tolerance=p["vertex_xy_tolerance"],
+                vertex_yaw_tolerance=p["vertex_yaw_tolerance"],
+                angular_dist_threshold=p["angular_dist_threshold"],
+                collinear_tolerance=p["collinear_tolerance"],
+            )
+        else:
+            self.controller = RegulatedPurePursuit(self._rpp_params, clearance, static.origin, res)
         self._goal_clear_ok = None
 
     def _reset(self, obs, info) -> None:
         self._build_map_layers()
+        if isinstance(self.controller, StopAndTurn):  # the robot's limits may change per episode
+            cfg = self.unwrapped.config
+            self.controller.set_limits(float(cfg.get("a_max", 1.0)), float(cfg.get("alpha_max", math.inf)))
         self._cos = np.cos(self.lidar_angles)
         self._sin = np.sin(self.lidar_angles)
         self.failed_replans = 0

@@ -653,3 +653,100 @@ def test_agents_never_read_human_states(monkeypatch):
         for _ in range(20):
             obs, *_, info = env.step(agent.act(obs, info))
         monkeypatch.undo()
+
+
+# ============================================================ stop-and-turn tracker
+def test_merge_collinear_keeps_only_direction_changes():
+    from astarlab.agents.stop_and_turn import merge_collinear
+
+    # an A*-like cell path: a straight run, a 45-degree staircase run, a straight run
+    cells = [(0, c) for c in range(6)] + [(r, 5 + r) for r in range(1, 5)] + [(4 + r, 9) for r in range(1, 4)]
+    pts = np.array(cells, dtype=float)[:, ::-1] * 0.05
+    out = merge_collinear(pts, 0.01)
+    assert np.allclose(out, pts[[0, 5, 9, 12]])
+    # a zig-zag staircase keeps every vertex (each is a true direction change)
+    zig = np.array([(k * 0.05, (k % 2) * 0.05) for k in range(8)])
+    assert len(merge_collinear(zig, 0.01)) == 8
+    # a back-tracking point is not collinear "between" its neighbours
+    back = np.array([(0.0, 0.0), (1.0, 0.0), (0.5, 0.0)])
+    assert len(merge_collinear(back, 0.01)) == 3
+
+
+def test_stop_and_turn_drives_a_zigzag_in_an_empty_room():
+    # The real env's robot (acceleration limits, pymunk) in the empty crossing room, driven by the
+    # tracker alone along a known polyline with four direction changes (one collinear vertex).
+    from astarlab.agents.stop_and_turn import StopAndTurn
+    from astarlab.evaluate import count_turns
+
+    env = _make_env(scenario="crossing", max_episode_seconds=60.0)
+    cfg = env.unwrapped.config
+    path = np.array([[-4.0, 0.0], [-3.0, 0.0], [-2.0, 0.0], [-1.0, 1.5], [1.0, -1.0], [3.0, -1.0],
+                     [2.0, 1.0]])
+    obs, info = env.reset(options={"start": (-4.0, 0.0, 0.0), "goal": (2.0, 1.0), "humans": []})
+    ctrl = StopAndTurn(RPPParams(), max_linear_accel=cfg["a_max"], max_angular_accel=cfg["alpha_max"])
+    ctrl.set_path(path)
+    assert np.allclose(ctrl.path, path[[0, 2, 3, 4, 5, 6]])  # the collinear vertex merged
+    poses, vels = [info["pose"]], []
+    while True:
+        v, w = ctrl.compute(info["pose"], obs["velocity"], cfg["dt"])
+        a = np.clip([v / cfg["v_max"], w / cfg["w_max"]], -1, 1).astype(np.float32)
+        obs, _, term, trunc, info = env.step(a)
+        poses.append(info["pose"])
+        vels.append(np.asarray(obs["velocity"], dtype=float))
+        if term or trunc:
+            break
+    assert info["outcome"] == "success", info
+    poses, vels = np.asarray(poses, dtype=float), np.asarray(vels)
+    moving = np.abs(vels[:, 0]) > 0.02
+    turning = np.abs(vels[:, 1]) > 0.1
+    assert moving.sum() > 100 and turning.sum() > 20
+    assert np.abs(vels[moving, 1]).max() < 0.1  # (almost) no rotation while translating
+    assert np.abs(vels[turning, 0]).max() < 0.02  # no translation while turning
+    for vertex in path[1:-1]:  # through every vertex (the goal ends the episode 0.25 m before)
+        assert np.hypot(*(poses[:, :2] - vertex).T).min() < 0.03, vertex
+    assert count_turns(poses[:, 2], dt=cfg["dt"]) == 4  # one per direction change
+
+
+def test_tracker_parameter_is_validated_and_reaches_the_agent():
+    from astarlab.agents.controller import RegulatedPurePursuit as RPP
+    from astarlab.agents.stop_and_turn import StopAndTurn
+
+    env = _make_env(scenario="crossing", max_episode_seconds=60.0)
+    with pytest.raises(ValueError, match="valid trackers.*pure_pursuit.*stop_and_turn"):
+        make_agent("improved_astar", env, tracker="carrot")
+    assert "tracker" in agent_params("astar")
+    for name in PLANNERS:
+        agent = make_agent(name, env, tracker="stop_and_turn")
+        info, poses = _episode(env, agent, options={"start": (-4.0, 0.0, 1.0), "goal": (4.0, 0.5),
+                                                    "humans": []})
+        assert isinstance(agent.controller, StopAndTurn) and info["outcome"] == "success", (name, info)
+    agent = make_agent("improved_astar", env)
+    obs, info = env.reset(options={"humans": []})
+    agent.reset(obs, info)
+    assert type(agent.controller) is RPP  # the default is pure pursuit
+
+
+def test_table2_stop_and_turn_improved_astar_turns_less_than_astar():
+    # The paper's motion: with stop-and-turn every direction change of the plan is a turn, so the
+    # improved A* (few vertices) turns far less than A* (a staircase of grid moves). A* needs longer
+    # than the usual 60 s for the longest pairs; it gets 150 s so that all of its turns are counted.
+    from astarlab.envs.scenarios import TABLE2_PAIRS
+    from astarlab.evaluate import count_turns
+
+    env = _make_env(scenario="lab", max_episode_seconds=150.0)
+    dt = env.unwrapped.config["dt"]
+    rows = {}
+    for name in ("improved_astar", "astar"):
+        agent = make_agent(name, env, tracker="stop_and_turn")
+        for k, (s, g) in enumerate(TABLE2_PAIRS):
+            obs, info = env.reset(options={"start": (s[0], s[1], 0.0), "goal": g, "humans": []})
+            agent.reset(obs, info)
+            d = agent.path[1] - agent.path[0]
+            options = {"start": (s[0], s[1], math.atan2(d[1], d[0])), "goal": g, "humans": []}
+            info, poses = _episode(env, agent, options=options)
+            assert info["outcome"] == "success", (name, k, info["outcome"])
+            if name == "improved_astar":
+                assert info["time"] <= 60.0, (k, info["time"])
+            rows[name, k] = (count_turns(poses[:, 2], dt=dt), info["time"])
+    for k in range(len(TABLE2_PAIRS)):
+        assert rows["improved_astar", k][0] < rows["astar", k][0], (k, rows)

@@ -1,0 +1,233 @@
+"""Stop-and-turn path tracking: the paper's motion model for a differential-drive robot.
+
+The robot follows the planned polyline vertex by vertex: it **rotates in place** towards the
+next vertex, **drives straight** along the segment, **stops at the vertex** and rotates towards
+the one after. Every true direction change of the polyline is thus a stop-and-turn; the robot
+never cuts a corner.
+
+* **Vertices** -- :meth:`StopAndTurn.set_path` first merges collinear vertices: a vertex is
+  dropped while every vertex of the run it would merge lies within ``collinear_tolerance`` of
+  the chord of that run (so the staircase of an A* path keeps only its real direction
+  changes, a straight run of grid cells becomes one segment).
+* **Turn** -- with ``|v| <= stop_speed`` the robot turns in place towards the target vertex at
+  up to ``rotate_to_heading_angular_vel`` (``<= max_angular_vel``), the angular acceleration
+  limited to ``max_angular_accel`` (and the robot's own limit) both when speeding up and when
+  braking (the profile ``w <= sqrt(2 alpha |error|)``, discretised so that the heading does not
+  overshoot). It is done when the heading error is at most ``vertex_yaw_tolerance`` and the
+  rotation can stop within one control period. A robot still moving is braked first.
+* **Drive** -- forward at up to ``desired_linear_vel``, braking with the linear acceleration
+  limit so that it stops at the vertex (``v <= sqrt(2 a d)``, discretised likewise, and
+  ``v <= d / dt``), where ``d`` is the along-segment distance left. The heading is corrected
+  only to stay on the segment: pure pursuit of the point ``lookahead`` ahead of the robot's
+  projection on the segment's line (beyond the vertex too, so the correction does not grow as
+  the vertex nears). If the heading error to the target vertex exceeds
+  ``angular_dist_threshold`` (the robot was displaced, e.g. by a back-off), it brakes and turns
+  again.
+* **Reached** -- a vertex is reached within ``vertex_xy_tolerance`` or once the robot's
+  along-segment position has passed it; the last vertex ends the path (zero command).
+
+The class shares the path bookkeeping of
+:class:`~astarlab.agents.controller.RegulatedPurePursuit` (``path``, ``cum``, the monotone
+projection ``s``/``seg``, ``remaining``, ``carrot`` = the target vertex), so the planner agent
+drives either tracker through the same calls.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .controller import RegulatedPurePursuit, RPPParams, _wrap
+
+__all__ = ["StopAndTurn", "merge_collinear"]
+
+
+def merge_collinear(points, tolerance: float) -> np.ndarray:
+    """The polyline's vertices without the collinear ones (see the module docstring).
+
+    Greedy: from an anchor vertex, the run is extended while every vertex strictly inside it lies
+    within ``tolerance`` of the chord anchor -> run end; the first and last points are kept.
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    n = len(pts)
+    if n <= 2:
+        return pts.copy()
+    keep = [0]
+    a = 0
+    j = 2
+    while j < n:
+        d = pts[j] - pts[a]
+        length = math.hypot(d[0], d[1])
+        mid = pts[a + 1 : j] - pts[a]
+        if length <= 1e-12:
+            ok = bool((np.hypot(mid[:, 0], mid[:, 1]) <= tolerance).all())
+        else:
+            # perpendicular distance, and the inner vertices must lie between the chord's ends
+            cross = np.abs(mid[:, 0] * d[1] - mid[:, 1] * d[0]) / length
+            along = (mid[:, 0] * d[0] + mid[:, 1] * d[1]) / length
+            ok = bool((cross <= tolerance).all() and (along >= -tolerance).all()
+                      and (along <= length + tolerance).all())
+        if ok:
+            j += 1
+        else:
+            a = j - 1
+            keep.append(a)
+            j = a + 2
+    keep.append(n - 1)
+    return np.ascontiguousarray(pts[keep])
+
+
+def _brake_speed(dist: float, accel: float, dt: float) -> float:
+    """Largest speed from which braking at ``accel`` (one change per control period ``dt``) stops
+    within ``dist``: the discrete stopping distance is ``v^2 / (2 a) + v dt / 2``."""
+    if dist <= 0.0:
+        return 0.0
+    if accel <= 0.0 or dt <= 0.0:
+        return math.inf
+    h = 0.5 * accel * dt
+    return -h + math.sqrt(h * h + 2.0 * accel * dist)
+
+
+class StopAndTurn(RegulatedPurePursuit):
+    """Rotate in place, drive straight, stop at each vertex (see the module docstring).
+
+    Args:
+        params: :class:`~astarlab.agents.controller.RPPParams` (``desired_linear_vel``,
+            ``rotate_to_heading_angular_vel``, ``max_angular_vel``, ``max_angular_accel``,
+            ``min_lookahead_dist`` as the heading-correction look-ahead, ``max_robot_pose_search_dist``).
+        max_linear_accel: braking deceleration (m/s^2), the robot's ``a_max``.
+        max_angular_accel: the robot's angular acceleration limit (rad/s^2); the smaller of it
+            and ``params.max_angular_accel`` is used.
+        vertex_xy_tolerance, vertex_yaw_tolerance, angular_dist_threshold, collinear_tolerance,
+        stop_speed: see the module docstring.
+    """
+
+    def __init__(self, params: RPPParams | None = None, *, max_linear_accel: float = 1.0,
+                 max_angular_accel: float = math.inf, vertex_xy_tolerance: float = 0.03,
+                 vertex_yaw_tolerance: float = 0.02, angular_dist_threshold: float = 0.3,
+                 collinear_tolerance: float = 0.01, stop_speed: float = 0.02):
+        super().__init__(params)
+        for name, val in (("max_linear_accel", max_linear_accel),
+                          ("vertex_xy_tolerance", vertex_xy_tolerance),
+                          ("vertex_yaw_tolerance", vertex_yaw_tolerance),
+                          ("angular_dist_threshold", angular_dist_threshold),
+                          ("collinear_tolerance", collinear_tolerance), ("stop_speed", stop_speed)):
+            if not isinstance(val, (int, float)) or not math.isfinite(val) or val < 0:
+                raise ValueError(f"stop-and-turn parameter {name} must be a finite number >= 0, got {val!r}")
+        self.set_limits(max_linear_accel, max_angular_accel)
+        self.vertex_xy_tolerance = float(vertex_xy_tolerance)
+        self.vertex_yaw_tolerance = float(vertex_yaw_tolerance)
+        self.angular_dist_threshold = float(angular_dist_threshold)
+        self.collinear_tolerance = float(collinear_tolerance)
+        self.stop_speed = float(stop_speed)
+        self.target = 0
+        self.turning = True
+
+    def set_limits(self, max_linear_accel: float, max_angular_accel: float = math.inf) -> None:
+        """The robot's acceleration limits (m/s^2, rad/s^2) used for braking and turning."""
+        self.max_linear_accel = float(max_linear_accel)
+        self.alpha = min(float(self.p.max_angular_accel), float(max_angular_accel))
+
+    # ------------------------------------------------------------------ path
+    def set_path(self, points) -> None:
+        """Set a new path (``N x 2``); duplicates and collinear vertices are dropped."""
+        super().set_path(points)
+        if len(self.path) > 2:
+            super().set_path(merge_collinear(self.path, self.collinear_tolerance))
+        self.target = min(1, len(self.path) - 1)
+        self.turning = True
+
+    # ------------------------------------------------------------ control law
+    def _turn_rate(self, err: float, w_cur: float, dt: float) -> float:
+        """In-place angular velocity towards a heading error ``err``: accelerate, cruise, brake."""
+        p = self.p
+        w_top = min(p.rotate_to_heading_angular_vel, p.max_angular_vel)
+        mag = min(w_top, _brake_speed(abs(err), self.alpha, dt))
+        if dt > 0:
+            mag = min(mag, abs(err) / dt)
+        w = math.copysign(mag, err)
+        if self.alpha > 0 and dt > 0 and math.isfinite(self.alpha):
+            dw = self.alpha * dt
+            w = min(max(w, w_cur - dw), w_cur + dw)
+        return w
+
+    def _advance(self, x: float, y: float) -> None:
+        """Move the target past every vertex the robot has reached."""
+        n = len(self.path)
+        while self.target < n - 1:
+            k = self.target
+            px, py = self.path[k]
+            ax, ay = self.path[k - 1]
+            ux, uy = px - ax, py - ay
+            seg = math.hypot(ux, uy)
+            along = ((px - x) * ux + (py - y) * uy) / seg if seg > 0 else 0.0
+            if math.hypot(px - x, py - y) <= self.vertex_xy_tolerance or along <= 0.0:
+                self.target += 1
+                self.turning = True
+            else:
+                break
+
+    def compute(self, pose, velocity=(0.0, 0.0), dt: float = 0.1, obstacle_distance: float = math.inf,
+                dynamic=None):
+        """One control step: ``(v, omega)`` (``(0, 0)`` without a path or at its end).
+
+        ``obstacle_distance`` and ``dynamic`` are accepted for the tracker interface and unused: the
+        robot moves only along the planned segments.
+        """
+        n = len(self.path)
+        if n == 0:
+            return 0.0, 0.0
+        p = self.p
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        v_cur, w_cur = float(velocity[0]), float(velocity[1])
+        self.update_progress(x, y)
+        if n == 1:
+            self.carrot = (float(self.path[0, 0]), float(self.path[0, 1]))
+            return 0.0, 0.0
+        self._advance(x, y)
+        k = self.target
+        px, py = float(self.path[k, 0]), float(self.path[k, 1])
+        self.carrot = (px, py)
+        ax, ay = float(self.path[k - 1, 0]), float(self.path[k - 1, 1])
+        ux, uy = px - ax, py - ay
+        seg = math.hypot(ux, uy)
+        ux, uy = (ux / seg, uy / seg) if seg > 0 else (math.cos(th), math.sin(th))
+        along = (px - x) * ux + (py - y) * uy  # along-segment distance left to the vertex
+        dist = math.hypot(px - x, py - y)
+        if k == n - 1 and (dist <= self.vertex_xy_tolerance or along <= 0.0):
+            return 0.0, 0.0  # end of the path
+        err = _wrap(math.atan2(py - y, px - x) - th)
+        if not self.turning and abs(err) > self.angular_dist_threshold and dist > self.vertex_xy_tolerance:
+            self.turning = True  # displaced: stop and turn again
+        if self.turning:
+            if abs(v_cur) > self.stop_speed:
+                return 0.0, 0.0  # brake on the spot before turning
+            if abs(err) > self.vertex_yaw_tolerance or abs(w_cur) > self.alpha * dt + 1e-9:
+                return 0.0, self._turn_rate(err, w_cur, dt)
+            self.turning = False
+        # drive straight, braking to stop at the vertex
+        v = min(p.desired_linear_vel, _brake_speed(along, self.max_linear_accel, dt))
+        if dt > 0:
+            v = min(v, max(along, 0.0) / dt)
+        # heading correction: pure pursuit of the point `L` ahead of the projection on the segment line
+        L = max(p.min_lookahead_dist, 1e-3)
+        t = (x - ax) * ux + (y - ay) * uy
+        gx, gy = ax + (t + L) * ux, ay + (t + L) * uy
+        c, s_ = math.cos(th), math.sin(th)
+        xr = c * (gx - x) + s_ * (gy - y)
+        yr = -s_ * (gx - x) + c * (gy - y)
+        d2 = xr * xr + yr * yr
+        w = v * 2.0 * yr / d2 if d2 > 1e-12 else 0.0
+        w = max(-p.max_angular_vel, min(p.max_angular_vel, w))
+        return v, w
+
+    def rotate_towards(self, pose, velocity=(0.0, 0.0), dt: float = 0.1, min_angle: float = 0.2) -> float:
+        """Angular velocity turning in place towards the target vertex (0 within ``min_angle``)."""
+        if self.carrot is None:
+            return 0.0
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        err = _wrap(math.atan2(self.carrot[1] - y, self.carrot[0] - x) - th)
+        if abs(err) < min_angle:
+            return 0.0
+        return self._turn_rate(err, float(velocity[1]), dt)

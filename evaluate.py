@@ -1368,7 +1368,10 @@ def suite_crowd(seed: int = 0, workers: int = 2, out=None, **kw) -> Table:
 
 # ========================================================================================== paper suite
 #: The default safety margins swept on the standing-person table (the improved agent's extra inflation).
-SAFETY_MARGINS = (0.1, 0.2, 0.3, 0.4, 0.5)
+SAFETY_MARGINS = (0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
+#: Simulated time limit (s) of the Table 2 and standing-person runs: the paper drove every run to its end
+#: (its own A* runs take up to 80 s at 0.5 m/s), so the env's 60 s default must not cut a slow motion short.
+PAPER_EPISODE_SECONDS = 300.0
 #: The two motions compared: the paper's (rotate in place, drive straight, stop at each vertex) and ours.
 TRACKERS = ("stop_and_turn", "pure_pursuit")
 _TRACKER_NAMES = {"stop_and_turn": "stop-and-turn (the paper's motion)",
@@ -1584,20 +1587,22 @@ def _paper_tasks(seed: int, pairs, routes, variants, margins, default_margin: fl
     def add(label, scenario, ep, s, config, opts):
         tasks.append(_Task(len(tasks), parse_agent(label), scenario, ep, s, None, config, opts))
 
+    long_run = {"max_episode_seconds": PAPER_EPISODE_SECONDS}
     for p in pairs:  # Table 2: the lab, no people
         start, goal = TABLE2_PAIRS[p]
         opts = {"start": _start_pose(start, goal), "goal": tuple(map(float, goal)), "humans": []}
         for tracker in TRACKERS:
             for name in ("astar", "improved_astar"):
-                add(_label(name, tracker), "lab", p, episode_seed(seed, p), {"num_humans": 0}, opts)
+                lab_cfg = {**long_run, "num_humans": 0}
+                add(_label(name, tracker), "lab", p, episode_seed(seed, p), lab_cfg, opts)
     for r in routes:  # Table 3: a person standing on the route
         start, goal, humans = standing_person(r)
         opts = {"start": start, "goal": goal, "humans": humans}
-        add("apf", "crossing", 100 + r, episode_seed(seed, 2000 + r), None, opts)
+        add("apf", "crossing", 100 + r, episode_seed(seed, 2000 + r), long_run, opts)
         for tracker in TRACKERS:
             for m in margins:
                 add(_label("improved_astar", tracker, m, default_margin), "crossing", 100 + r,
-                    episode_seed(seed, 2000 + r), None, opts)  # fmt: skip
+                    episode_seed(seed, 2000 + r), long_run, opts)  # fmt: skip
     for v in variants:  # the dynamic person: the crossing variants
         cfg = {"crossing_variant": v, "humans_react_to_robot": bool(person_reacts)}
         for label in ("apf", *(_label("improved_astar", t) for t in TRACKERS)):

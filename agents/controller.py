@@ -12,14 +12,18 @@ Autonomous Robots 2023), with Nav2's parameter names and defaults where they app
    ``getLookAheadPoint``); the last path point when the whole rest is within ``L``.
    ``L = lookahead_dist``, or ``clamp(|v| * lookahead_time, min_lookahead_dist,
    max_lookahead_dist)`` with ``use_velocity_scaled_lookahead_dist``.
-   *Extension (not in Nav2):* with a static-map clearance field the carrot is pulled in
-   (``L`` shrunk by factors of 0.8 down to ``min_clearance_lookahead_dist``) until the
-   pure-pursuit arc from the robot to the carrot (tangent to the heading) keeps
-   ``arc_clearance`` metres of clearance from static obstacles (and, given a dynamic layer,
-   does not enter it); if even the shortest arc does not, the robot turns in place toward
-   the carrot (a round robot turns safely), after which the arc is nearly the path itself.
-   This keeps the robot from cutting a corner into an obstacle, and from swinging into a wall
-   when it sets off with a large heading error.
+   *Extension (not in Nav2):* with a static-map clearance field (interpolated bilinearly
+   between cell centres, minus the interpolation's error bound) the carrot is pulled in (``L``
+   shrunk by factors of 0.8 down to ``min_clearance_lookahead_dist``) until the robot can reach
+   it keeping ``need = min(arc_clearance, the clearance it has now, the path's own clearance up
+   to the carrot)`` metres from static obstacles (and, given a dynamic layer, without entering
+   it): by the pure-pursuit arc from the robot to the carrot (tangent to the heading) when the
+   carrot is within ``rotate_to_heading_min_angle``, else by turning in place and driving the
+   straight chord (what rotate-to-heading will do). A carrot whose arc fails but whose chord
+   keeps the clearance makes the robot turn in place towards it first; if none qualifies the
+   robot turns in place toward the nearest carrot (a round robot turns safely). This keeps the
+   robot from cutting a corner into an obstacle, and from swinging into a wall when it sets off
+   with a large heading error; the robot never has to get closer to a wall than the path does.
 3. **Rotate to heading** -- with ``use_rotate_to_heading``, when the carrot's bearing exceeds
    ``rotate_to_heading_min_angle`` the robot turns in place at
    ``rotate_to_heading_angular_vel``, the change of angular velocity limited by
@@ -213,22 +217,59 @@ def _carrot(path, cum, seg0, s0, x, y, L):
 
 
 @njit(cache=True)
-def _chord_clearance(clear, ox, oy, res, x0, y0, x1, y1):
-    """Minimum of the clearance field sampled every half cell along the chord (inf outside the map)."""
+def _field_at(clear, ox, oy, res, x, y):
+    """The clearance field at the world point (x, y): bilinear interpolation between the four
+    surrounding cell centres (0 outside the map; the smallest corner where one is infinite),
+    minus the interpolation's error bound for a distance field: near a convex obstacle corner the
+    distance is a cone, which linear interpolation over a cell diagonal ``h = sqrt(2) res``
+    overestimates by up to ``h^2 / (8 d) = res^2 / (4 d)``."""
     h, w = clear.shape
+    u = (x - ox) / res - 0.5
+    v = (y - oy) / res - 0.5
+    c0 = int(math.floor(u))
+    r0 = int(math.floor(v))
+    fu = u - c0
+    fv = v - r0
+    if x < ox or y < oy or x > ox + w * res or y > oy + h * res:
+        return 0.0
+    c0c = min(max(c0, 0), w - 1)
+    c1c = min(max(c0 + 1, 0), w - 1)
+    r0c = min(max(r0, 0), h - 1)
+    r1c = min(max(r0 + 1, 0), h - 1)
+    a = clear[r0c, c0c]
+    b = clear[r0c, c1c]
+    c = clear[r1c, c0c]
+    d = clear[r1c, c1c]
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c) and math.isfinite(d)):
+        return min(min(a, b), min(c, d))
+    val = (1.0 - fv) * ((1.0 - fu) * a + fu * b) + fv * ((1.0 - fu) * c + fu * d)
+    return val - res * res / (4.0 * max(val, res))
+
+
+@njit(cache=True)
+def _chord_clearance(clear, ox, oy, res, x0, y0, x1, y1):
+    """Minimum of the (interpolated) clearance field sampled every half cell along the chord."""
     length = math.hypot(x1 - x0, y1 - y0)
     n = int(length / (0.5 * res)) + 1
     best = np.inf
     for k in range(n + 1):
         t = k / n
-        px = x0 + t * (x1 - x0)
-        py = y0 + t * (y1 - y0)
-        c = int(math.floor((px - ox) / res))
-        r = int(math.floor((py - oy) / res))
-        if 0 <= r < h and 0 <= c < w:
-            v = clear[r, c]
-        else:
-            v = 0.0
+        v = _field_at(clear, ox, oy, res, x0 + t * (x1 - x0), y0 + t * (y1 - y0))
+        if v < best:
+            best = v
+    return best
+
+
+@njit(cache=True)
+def _path_clearance(clear, path, cum, s0, s1, ox, oy, res):
+    """Minimum of the clearance field along the path between arc lengths s0 and s1 (every half cell)."""
+    if s1 < s0:
+        s1 = s0
+    n = int((s1 - s0) / (0.5 * res)) + 1
+    best = np.inf
+    for k in range(n + 1):
+        px, py = _point_at(path, cum, s0 + (s1 - s0) * k / n)
+        v = _field_at(clear, ox, oy, res, px, py)
         if v < best:
             best = v
     return best
@@ -237,11 +278,13 @@ def _chord_clearance(clear, ox, oy, res, x0, y0, x1, y1):
 @njit(cache=True)
 def _arc_ok(clear, need, stamp, t_min, use_dyn, ox, oy, res, x, y, th, cx, cy):
     """Whether the pure-pursuit arc from pose (x, y, th) to the carrot (cx, cy) keeps `need` clearance
-    (field `clear`) and, with use_dyn, does not enter a cell stamped >= t_min after being outside.
+    (field `clear`, interpolated) and, with use_dyn, does not enter a cell stamped >= t_min after
+    being outside.
 
     The arc is the circle tangent to the heading through the carrot: curvature
-    kappa = 2 y_r / (x_r^2 + y_r^2), turning 2 * atan2(y_r, x_r) (robot frame). Sampled every half
-    cell; outside the map counts as no clearance.
+    kappa = 2 y_r / (x_r^2 + y_r^2), turning 2 * atan2(y_r, x_r) (robot frame); with the heading
+    pointing at the carrot it is the straight chord. Sampled every half cell; outside the map
+    counts as no clearance.
     """
     h, w = clear.shape
     c = math.cos(th)
@@ -274,7 +317,7 @@ def _arc_ok(clear, need, stamp, t_min, use_dyn, ox, oy, res, x, y, th, cx, cy):
         row = int(math.floor((py - oy) / res))
         if not (0 <= row < h and 0 <= col < w):
             return False
-        if clear[row, col] < need:
+        if _field_at(clear, ox, oy, res, px, py) < need:
             return False
         if use_dyn:
             inside = stamp[row, col] >= t_min
@@ -294,9 +337,10 @@ class RegulatedPurePursuit:
 
     Args:
         params: an :class:`RPPParams` (or ``None`` for the defaults).
-        clearance: optional static clearance field ``[row, col]`` (metres from each cell's
-            centre to the nearest obstacle, minus half a cell diagonal) with ``origin`` and
-            ``resolution``, for the arc check of step 2 (see the module docstring).
+        clearance: optional static clearance field ``[row, col]`` (a lower bound of the metres
+            from each cell's centre to the nearest obstacle, e.g. the distance transform minus half
+            a cell diagonal) with ``origin`` and ``resolution``, for the clearance check of step 2
+            (interpolated between cell centres; see the module docstring).
     """
 
     def __init__(self, params: RPPParams | None = None, clearance=None, origin=(0.0, 0.0), resolution=1.0):
@@ -380,20 +424,9 @@ class RegulatedPurePursuit:
         L = self.lookahead(float(velocity[0]))
         cx, cy, cs = _carrot(self.path, self._cum, self.seg, self.s, x, y, L)
         arc_blocked = False
+        rotate = False
         if self._clear is not None and p.arc_clearance > 0:
-            ox, oy, res = self._ox, self._oy, self._res
-            here = _chord_clearance(self._clear, ox, oy, res, x, y, x, y)
-            need = min(p.arc_clearance, here)  # never demand more clearance than the robot has now
-            if dynamic is None:
-                stamp, t_min, use_dyn = _NO_STAMP, 0.0, False
-            else:
-                stamp, t_min, use_dyn = dynamic[0], float(dynamic[1]), True
-            while not _arc_ok(self._clear, need, stamp, t_min, use_dyn, ox, oy, res, x, y, th, cx, cy):
-                if L <= p.min_clearance_lookahead_dist:
-                    arc_blocked = True
-                    break
-                L = max(0.8 * L, p.min_clearance_lookahead_dist)
-                cx, cy, cs = _carrot(self.path, self._cum, self.seg, self.s, x, y, L)
+            cx, cy, cs, rotate, arc_blocked = self._clear_carrot(x, y, th, L, dynamic)
         self.carrot = (cx, cy)
         dx, dy = cx - x, cy - y
         c, s_ = math.cos(th), math.sin(th)
@@ -404,7 +437,7 @@ class RegulatedPurePursuit:
             return 0.0, 0.0
         angle = math.atan2(yr, xr)
         w_cur = float(velocity[1])
-        if arc_blocked or (p.use_rotate_to_heading and abs(angle) > p.rotate_to_heading_min_angle):
+        if arc_blocked or rotate or (p.use_rotate_to_heading and abs(angle) > p.rotate_to_heading_min_angle):
             return 0.0, self._rotate(angle, w_cur, dt)
         kappa = 2.0 * yr / d2
         v = p.desired_linear_vel
@@ -428,6 +461,55 @@ class RegulatedPurePursuit:
             v *= p.max_angular_vel / abs(w)
             w = math.copysign(p.max_angular_vel, w)
         return v, w
+
+    def clearance_at(self, x: float, y: float) -> float:
+        """The static clearance field at a world point (``inf`` without a field)."""
+        if self._clear is None:
+            return math.inf
+        return float(_field_at(self._clear, self._ox, self._oy, self._res, float(x), float(y)))
+
+    def _clear_carrot(self, x: float, y: float, th: float, L: float, dynamic):
+        """Step 2's clearance check: ``(cx, cy, cs, rotate, blocked)``.
+
+        From the look-ahead ``L`` down (factors of 0.8, to ``min_clearance_lookahead_dist``) the first
+        carrot the robot can reach keeping ``need = min(arc_clearance, clearance here, the path's
+        own clearance up to the carrot)``: by the pure-pursuit arc when the carrot is within
+        ``rotate_to_heading_min_angle`` (drive), else by turning in place and driving the straight
+        chord (``rotate``). A carrot whose arc fails but whose chord keeps the clearance is kept as
+        a fallback (turn towards it first). ``blocked``: no carrot qualifies (turn towards the
+        nearest one, as before).
+        """
+        p = self.p
+        clear, ox, oy, res = self._clear, self._ox, self._oy, self._res
+        if dynamic is None:
+            stamp, t_min, use_dyn = _NO_STAMP, 0.0, False
+        else:
+            stamp, t_min, use_dyn = dynamic[0], float(dynamic[1]), True
+        here = _field_at(clear, ox, oy, res, x, y)
+        base = min(p.arc_clearance, here)  # never demand more clearance than the robot has now
+        fallback = None
+        c, s_ = math.cos(th), math.sin(th)
+        while True:
+            cx, cy, cs = _carrot(self.path, self._cum, self.seg, self.s, x, y, L)
+            # ... nor more than the path itself has up to the carrot (e.g. a snapped start)
+            need = min(base, _path_clearance(clear, self.path, self._cum, self.s, cs, ox, oy, res))
+            dx, dy = cx - x, cy - y
+            angle = math.atan2(-s_ * dx + c * dy, c * dx + s_ * dy)
+            turn_first = p.use_rotate_to_heading and abs(angle) > p.rotate_to_heading_min_angle
+            if not turn_first and _arc_ok(clear, need, stamp, t_min, use_dyn, ox, oy, res, x, y, th, cx, cy):
+                return cx, cy, cs, False, False
+            if fallback is None or turn_first:
+                chord_th = math.atan2(dy, dx)
+                if _arc_ok(clear, need, stamp, t_min, use_dyn, ox, oy, res, x, y, chord_th, cx, cy):
+                    if turn_first:
+                        return cx, cy, cs, True, False
+                    fallback = (cx, cy, cs)
+            if L <= p.min_clearance_lookahead_dist:
+                break
+            L = max(0.8 * L, p.min_clearance_lookahead_dist)
+        if fallback is not None:
+            return fallback[0], fallback[1], fallback[2], True, False
+        return cx, cy, cs, False, True
 
     def _rotate(self, angle: float, w_cur: float, dt: float) -> float:
         p = self.p

@@ -31,6 +31,29 @@ from every static obstacle. The path's first point is the pose itself.
 
 Within ``goal_tolerance`` of the goal the agent returns a zero action.
 
+**Static clearance kept while driving.** The plan keeps ``robot_radius + safety_margin`` from
+the walls (to the grid's resolution); the driven motion keeps
+``arc_clearance = robot_radius + safety_margin - clearance_tolerance`` (``clearance_tolerance``
+0.02 m; ``arc_clearance`` sets it directly) on the map's distance field (the distance transform
+minus half a cell diagonal, a lower bound, interpolated between cell centres):
+
+* pure pursuit pulls its carrot in near obstacles until the arc to it, or the straight chord
+  when it will first turn in place, keeps that clearance (see
+  :mod:`astarlab.agents.controller`), so it does not cut inside corners; where the robot or the
+  path itself already has less (a start inside the inflation, a snapped start), it demands no
+  more than that, so it never gets closer than it is or than the path goes;
+* the robot stays on the checked arc although its speed is acceleration-limited (``a_max``,
+  ``alpha_max`` of the env): the angular velocity is set to the arc's curvature times the speed
+  the robot will actually have; where the angular limit binds (still turning after a turn in
+  place) the speed is matched to it; a stop or a turn in place commanded while the robot still
+  moves brakes along the arc being driven;
+* a back-off is made only if it keeps that clearance (or the robot's present one, if less);
+* the true goal is appended to a plan whose goal was snapped only if the straight segment to it
+  keeps that clearance (or the goal's own, if less); otherwise the robot drives to the snapped
+  point and replans from there.
+
+The stop-and-turn tracker drives the planned segments themselves.
+
 **People** (the paper's Fig. 11). Every step the lidar scan updates a
 :class:`~astarlab.agents.costmap.DynamicCostmap`: hits the static map does not explain are
 written, inflated by ``person_radius + robot_radius + safety_margin``, into a layer that
@@ -85,7 +108,7 @@ import numpy as np
 
 from ..planners.grid import OccupancyGrid
 from .base import Agent
-from .controller import RegulatedPurePursuit, RPPParams, _point_at
+from .controller import RegulatedPurePursuit, RPPParams, _chord_clearance, _field_at, _point_at
 from .costmap import DynamicCostmap
 from .stop_and_turn import StopAndTurn
 
@@ -131,7 +154,8 @@ class PlannerAgent(Agent):
         "plan_kwargs": None,
         "tracker": "pure_pursuit",
         **_RPP_DEFAULTS,
-        "arc_clearance": None,  # None: robot_radius + 0.3 * safety_margin
+        "arc_clearance": None,  # None: robot_radius + safety_margin - clearance_tolerance
+        "clearance_tolerance": 0.02,
         # stop-and-turn tracker
         "vertex_xy_tolerance": 0.03,
         "vertex_yaw_tolerance": 0.02,
@@ -187,7 +211,7 @@ class PlannerAgent(Agent):
                     "collision_margin", "backoff_speed", "block_patience", "detour_factor",
                     "detour_allowance", "commit_time", "accept_any_after", "standing_accept_after",
                     "vertex_xy_tolerance", "vertex_yaw_tolerance", "angular_dist_threshold",
-                    "collinear_tolerance"):
+                    "collinear_tolerance", "clearance_tolerance"):
             val = p[key]
             if not isinstance(val, (int, float)) or not math.isfinite(val) or val < 0:
                 raise ValueError(f"parameter {key} must be a finite number >= 0, got {val!r}")
@@ -225,9 +249,8 @@ class PlannerAgent(Agent):
         res = static.resolution
         clearance = self._costmap.static_dist - 0.5 * math.sqrt(2.0) * res
         cc = p["arc_clearance"]
-        self._rpp_params.arc_clearance = (
-            self.robot_radius + 0.3 * p["safety_margin"] if cc is None else float(cc)
-        )
+        default_cc = max(0.0, self.robot_radius + p["safety_margin"] - p["clearance_tolerance"])
+        self._rpp_params.arc_clearance = default_cc if cc is None else float(cc)
         self._clearance = clearance
         if p["tracker"] == "stop_and_turn":
             cfg = self.unwrapped.config
@@ -246,6 +269,8 @@ class PlannerAgent(Agent):
 
     def _reset(self, obs, info) -> None:
         self._build_map_layers()
+        self._a_max = float(self.unwrapped.config.get("a_max", math.inf))
+        self._alpha_max = float(self.unwrapped.config.get("alpha_max", math.inf))
         if isinstance(self.controller, StopAndTurn):  # the robot's limits may change per episode
             cfg = self.unwrapped.config
             self.controller.set_limits(float(cfg.get("a_max", 1.0)), float(cfg.get("alpha_max", math.inf)))
@@ -312,9 +337,26 @@ class PlannerAgent(Agent):
             return pts
         if g.in_bounds(gcell):
             d = self._costmap.static_dist[int(gcell[0]), int(gcell[1])]
-            if d - 0.5 * math.sqrt(2) * g.resolution >= self.robot_radius:
+            if d - 0.5 * math.sqrt(2) * g.resolution >= self.robot_radius and self._tail_clear(pts[-1]):
                 return np.vstack([pts, self._goal[None]])
         return pts
+
+    def _tail_clear(self, last) -> bool:
+        """Whether the straight segment from the path's last point to the true goal keeps the
+        tracker's static clearance (``arc_clearance``, or the goal's own clearance if that is less).
+        It fails e.g. when a person near the goal snapped the plan's goal far from it, so that the
+        segment would cut an obstacle's corner; the robot then drives to the snapped point and
+        replans from there."""
+        need = self._rpp_params.arc_clearance
+        if need <= 0:
+            return True
+        g = self._costmap.grid
+        ox, oy = g.origin
+        res = g.resolution
+        here = _field_at(self._clearance, ox, oy, res, self._goal[0], self._goal[1])
+        seg = _chord_clearance(self._clearance, ox, oy, res, float(last[0]), float(last[1]),
+                               float(self._goal[0]), float(self._goal[1]))
+        return seg >= min(need, here) - 1e-9
 
     def _set_path(self, pose, start_cell_xy, pts: np.ndarray) -> None:
         """Path = pose, (snapped start), planned points after the first."""
@@ -535,8 +577,49 @@ class PlannerAgent(Agent):
                 v = p["pass_speed"]
         else:
             v, w = ctrl.compute(pose, vel, self.dt, dynamic=(cm.stamp, t - cm.decay_time))
+        v_arc, w_arc = v, w
         v, w = self._monitor(pose, ranges, v, w)
+        v, w = self._keep_curvature(v, w, v_arc, w_arc, vel)
         return self._to_action(v, w)
+
+    def _keep_curvature(self, v: float, w: float, v_arc: float, w_arc: float, vel) -> tuple[float, float]:
+        """Keep the robot on the tracker's (checked) arc while its speed is acceleration-limited.
+
+        The robot can change its speed by at most ``a_max * dt`` per step; a forward command
+        ``(v, w)`` on the arc of curvature ``w_arc / v_arc`` that asks for more (starting off,
+        braking for the collision monitor) would otherwise be driven on another arc (a tighter one
+        speeding up, the straight tangent braking). The angular velocity is set to the curvature
+        times the speed the robot will actually have; where the angular acceleration limit binds
+        instead (still turning after a turn in place), the speed is the one whose arc the reachable
+        angular velocity follows (or the robot does not speed up). A stop or a turn in place commanded while
+        the robot moves faster than it can stop in one step brakes along the arc being driven instead.
+        """
+        dv = self._a_max * self.dt
+        v_cur = float(vel[0])
+        if v < 0:
+            return v, w  # back-off
+        if v_arc <= 1e-9 or v <= 1e-9:
+            # A stop or a turn in place while still moving: brake along the arc being driven
+            # (w / v of the odometry), turning in place once stopped.
+            if v_cur > dv + 1e-9:
+                return v, max(-self.w_max, min(self.w_max, float(vel[1]) / v_cur * (v_cur - dv)))
+            return v, w
+        kappa = w_arc / v_arc
+        v_exec = min(max(v, v_cur - dv), v_cur + dv)
+        w_t = kappa * v_exec
+        dw = self._alpha_max * self.dt
+        w_cur = float(vel[1])
+        w_exec = min(max(w_t, w_cur - dw), w_cur + dw)
+        if abs(w_exec - w_t) > 1e-9:
+            # The angular limit binds (e.g. still turning after a turn in place): drive at the speed
+            # whose arc the reachable angular velocity follows, or do not speed up.
+            v_match = w_exec / kappa if abs(kappa) > 1e-9 else -1.0
+            if max(0.0, v_cur - dv) <= v_match <= min(v, v_cur + dv):
+                return v_match, w_exec
+            return min(v, max(0.0, v_cur - dv)), w_t
+        if v_exec <= 0 or abs(v_exec - v) < 1e-9:
+            return v, w
+        return v, max(-self.w_max, min(self.w_max, w_t))
 
     def _footprint_blocked(self, ctrl, s0: float, s1: float) -> bool:
         """Whether an unexplained hit lies within robot_radius + pass_margin of the path between
@@ -580,7 +663,8 @@ class PlannerAgent(Agent):
                 if (np.hypot(xr - p["stop_dist"], yr) < rr + p["collision_margin"]).any():
                     v = 0.0
             near = front & (gap < p["backoff_trigger_dist"])
-            if near.any() and p["backoff_speed"] > 0 and self._rear_clear(ranges):
+            if (near.any() and p["backoff_speed"] > 0 and self._rear_clear(ranges)
+                    and self._backoff_keeps_clearance(pose)):
                 v, w = -p["backoff_speed"], 0.0
         # Anything (mapped or not) that moving hard_stop_dist forward would touch: no forward motion.
         if v > 0 and p["hard_stop_dist"] > 0:
@@ -591,6 +675,20 @@ class PlannerAgent(Agent):
                 if (np.hypot(xr - p["hard_stop_dist"], yr) < rr).any():
                     v = 0.0
         return v, w
+
+    def _backoff_keeps_clearance(self, pose) -> bool:
+        """Whether backing off (two control periods at ``backoff_speed``) keeps the static clearance
+        the tracker keeps (``arc_clearance``, or the robot's present clearance if that is less)."""
+        need = self._rpp_params.arc_clearance
+        if need <= 0:
+            return True
+        g = self._costmap.grid
+        ox, oy = g.origin
+        here = _field_at(self._clearance, ox, oy, g.resolution, pose[0], pose[1])
+        back = 2.0 * self.params["backoff_speed"] * self.dt
+        bx = pose[0] - back * math.cos(pose[2])
+        by = pose[1] - back * math.sin(pose[2])
+        return _field_at(self._clearance, ox, oy, g.resolution, bx, by) >= min(need, here)
 
     def _rear_clear(self, ranges) -> bool:
         rr = self.robot_radius

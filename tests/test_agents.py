@@ -750,3 +750,51 @@ def test_table2_stop_and_turn_improved_astar_turns_less_than_astar():
             rows[name, k] = (count_turns(poses[:, 2], dt=dt), info["time"])
     for k in range(len(TABLE2_PAIRS)):
         assert rows["improved_astar", k][0] < rows["astar", k][0], (k, rows)
+
+
+# ============================================================ static clearance while driving
+def test_interpolated_clearance_field_is_a_lower_bound_of_the_true_distance():
+    from astarlab.agents.controller import _field_at
+
+    rng = np.random.default_rng(11)
+    res = 0.05
+    g = _blob_grid(rng, res=res)
+    clear = g.distance_field() - 0.5 * math.sqrt(2) * res
+    occ = np.argwhere(g.occupied)
+    lo = g.cell_to_world(occ) - 0.5 * res  # occupied squares [lo, lo + res]^2 (x, y)
+    hi = lo + res
+    ox, oy = g.origin
+    h, w = g.shape
+    pts = np.column_stack([rng.uniform(ox + 0.1, ox + w * res - 0.1, 3000),
+                           rng.uniform(oy + 0.1, oy + h * res - 0.1, 3000)])
+    worst = 0.0
+    for x, y in pts:
+        dx = np.maximum(np.maximum(lo[:, 0] - x, x - hi[:, 0]), 0.0)
+        dy = np.maximum(np.maximum(lo[:, 1] - y, y - hi[:, 1]), 0.0)
+        true = float(np.min(np.hypot(dx, dy)))
+        f = _field_at(clear, ox, oy, res, x, y)
+        if true > 0.1:  # well outside the obstacles
+            worst = max(worst, f - true)
+    assert worst <= 1e-9, worst
+
+
+@pytest.mark.parametrize("tracker", ["pure_pursuit", "stop_and_turn"])
+def test_driven_static_clearance_keeps_the_safety_margin_on_table2(tracker):
+    # Planned with robot_radius + safety_margin (0.1 m); the driven robot must keep at least
+    # safety_margin - 0.02 m between its surface and the walls (no corner cutting).
+    from astarlab.envs.scenarios import TABLE2_PAIRS
+
+    env = _make_env(scenario="lab", max_episode_seconds=60.0)
+    agent = make_agent("improved_astar", env, tracker=tracker)
+    for k, (s, g) in enumerate(TABLE2_PAIRS):
+        options = {"start": (s[0], s[1], math.atan2(g[1] - s[1], g[0] - s[0])), "goal": g, "humans": []}
+        obs, info = env.reset(options=options)
+        agent.reset(obs, info)
+        d_min = info["min_obstacle_distance"]
+        while True:
+            obs, _, term, trunc, info = env.step(agent.act(obs, info))
+            d_min = min(d_min, info["min_obstacle_distance"])
+            if term or trunc:
+                break
+        assert info["outcome"] == "success", (k, info["outcome"])
+        assert d_min >= 0.1 - 0.02, (k, d_min)

@@ -527,12 +527,14 @@ def test_planner_agents_lab_with_five_humans(name):
     env = _make_env(scenario="lab", num_humans=5, max_episode_seconds=60.0)
     agent = make_agent(name, env)
     outcomes = []
-    for seed in range(20):
+    # 40 seeds, not 20: single outcomes with 5 people flip on small timing changes, so an 80 % bar on
+    # 20 episodes sat inside the noise (the same agent measured 15-18/20 across harmless changes).
+    for seed in range(40):
         info, _ = _episode(env, agent, seed=seed)
         outcomes.append(info["outcome"])
         assert info["outcome"] != "collision_obstacle", (seed, info)
         assert info["min_obstacle_distance"] > 0, (seed, info["min_obstacle_distance"])
-    assert outcomes.count("success") >= 16, outcomes
+    assert outcomes.count("success") >= 32, outcomes  # 80 %
 
 
 def test_table2_improved_astar_drives_shorter_with_fewer_turns():
@@ -557,10 +559,15 @@ def test_table2_improved_astar_drives_shorter_with_fewer_turns():
             assert info["outcome"] == "success", (name, k, info["outcome"])
             length = float(np.sum(np.hypot(*np.diff(poses[:, :2], axis=0).T)))
             rows[name, k] = (length, _turns(poses[:, 2], dt))
+    # Pure pursuit smooths A*'s staircase before the robot drives it, so on a pair the driven turns
+    # may tie; never more, and fewer in total. (The paper's motion, stop-and-turn, must have strictly
+    # fewer turns on every pair: test_table2_stop_and_turn_improved_astar_turns_less_than_astar.)
     for k in range(len(TABLE2_PAIRS)):
         (li, ti), (la, ta) = rows["improved_astar", k], rows["astar", k]
         assert li < la, (k, rows)
-        assert ti < ta, (k, rows)
+        assert ti <= ta, (k, rows)
+    n = range(len(TABLE2_PAIRS))
+    assert sum(rows["improved_astar", k][1] for k in n) < sum(rows["astar", k][1] for k in n), rows
 
 
 @pytest.mark.parametrize("name", PLANNERS)

@@ -202,8 +202,9 @@ def test_paper_suite_reduced_mode_writes_all_three_tables(tmp_path):
 def test_paper_table1_layers_shorten_the_astar_path():
     table, info = ev.paper_table1()
     rows = table.rows
-    assert rows[0]["path"] == "traditional A*" and len(rows) >= 2
-    assert rows[-1]["path"].endswith("(converged)")
+    rows = [r for r in rows if not r["path"].startswith("extra:")]  # the alternative baselines
+    assert rows[0]["path"] == "traditional A*" and len(rows) >= 3  # A*, iterations 1 and 2 (the paper's)
+    assert any(r["path"].endswith("(converged)") for r in rows)
     lengths = [r["length_m"] for r in rows]
     # removing nodes of a polyline never makes it longer (triangle inequality)
     assert all(b <= a + 1e-9 for a, b in zip(lengths, lengths[1:]))

@@ -298,16 +298,17 @@ def bench_anyangle(args) -> None:
         grid = lab.inflate(radius)
         print(f"\nlab map inflated by {radius} m ({grid.shape[0]} x {grid.shape[1]}): exact any-angle "
               "optimum (any_angle_shortest_path) per TABLE2 pair; length ratios to it")
-        print(f"  {'pair':<32} {'ms':>7} {'corners':>8} {'checks':>7} {'opt m':>8} "
+        print(f"  {'pair':<32} {'ms':>7} {'/A* ms':>7} {'corners':>8} {'checks':>7} {'opt m':>8} "
               f"{'astar':>7} {'improved':>9} {'theta*':>7}")
         for s_xy, g_xy in TABLE2_PAIRS:
             s = tuple(int(v) for v in lab.world_to_cell(s_xy))
             g = tuple(int(v) for v in lab.world_to_cell(g_xy))
             dt, opt = best_of(lambda s=s, g=g, grid=grid: any_angle_shortest_path(grid, s, g), args.repeats)
+            dt_a, _ = best_of(lambda s=s, g=g, grid=grid: plan(grid, s, g, method="astar"), args.repeats)
             ratios = [plan(grid, s, g, method=m).length / opt.length
                       for m in ("astar", "improved", "theta_star")]
-            print(f"  {str((s_xy, g_xy)):<32} {dt * 1e3:>7.2f} {opt.corners:>8} {opt.checks:>7} "
-                  f"{opt.length:>8.4f} {ratios[0]:>7.4f} {ratios[1]:>9.4f} {ratios[2]:>7.4f}")
+            print(f"  {str((s_xy, g_xy)):<32} {dt * 1e3:>7.2f} {dt / dt_a:>7.2f} {opt.corners:>8} "
+                  f"{opt.checks:>7} {opt.length:>8.4f} {ratios[0]:>7.4f} {ratios[1]:>9.4f} {ratios[2]:>7.4f}")
 
 
 def main(argv: list[str] | None = None) -> int:

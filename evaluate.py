@@ -69,8 +69,10 @@ Plots: ``trajectories.png`` (every agent's driven paths over the map, coloured b
 ``metrics.png`` (bar charts of the main metrics with their intervals).
 
 The paper suite (``--suite paper``; :func:`suite_paper`) writes ``results/paper/TABLES.md`` and the
-figures; its metric definitions (bypass distance, avoidance time, ...) are documented there and in
-:func:`avoidance_window`.
+figures -- Table 1 with the exact any-angle optimum, Table 2 with both trackers (the paper's stop-and-turn
+motion and pure pursuit), Table 3 with a person standing on five routes, a dynamic-person table, and the
+paper's published numbers (``paper_published.json``) beside ours; its metric definitions (bypass distance,
+avoidance time, ...) are documented there and in :func:`detour_window` / :func:`avoidance_window`.
 """
 
 from __future__ import annotations

@@ -425,6 +425,9 @@ class RegulatedPurePursuit:
         cx, cy, cs = _carrot(self.path, self._cum, self.seg, self.s, x, y, L)
         arc_blocked = False
         rotate = False
+        kx, ky = cx - x, cy - y
+        kyr = -math.sin(th) * kx + math.cos(th) * ky
+        kappa_nom = 2.0 * kyr / max(kx * kx + ky * ky, 1e-12)
         if self._clear is not None and p.arc_clearance > 0:
             cx, cy, cs, rotate, arc_blocked = self._clear_carrot(x, y, th, L, dynamic)
         self.carrot = (cx, cy)
@@ -443,8 +446,8 @@ class RegulatedPurePursuit:
         v = p.desired_linear_vel
         v_curv = v
         v_cost = v
-        if p.use_regulated_linear_velocity_scaling and abs(kappa) > 1e-9:
-            radius = 1.0 / abs(kappa)
+        if p.use_regulated_linear_velocity_scaling and abs(kappa_nom) > 1e-9:
+            radius = 1.0 / abs(kappa_nom)
             if radius < p.regulated_linear_scaling_min_radius:
                 v_curv = v * radius / p.regulated_linear_scaling_min_radius
         if p.use_cost_regulated_linear_velocity_scaling and obstacle_distance < p.cost_scaling_dist:

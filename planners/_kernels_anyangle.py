@@ -23,6 +23,9 @@ import math
 import numpy as np
 from numba import njit
 
+from ._kernels import _pop as _hpop  # the binary heap of the grid searches (float keys here)
+from ._kernels import _push as _hpush
+
 STATUS_NOT_FOUND = 0
 STATUS_FOUND = 1
 
@@ -152,45 +155,6 @@ def _taut(ax, ay, bx, by, qx, qy):
     s = 1 if cr > 0 else -1
     return (s * (-ay * qx) >= 0 and s * (qx * by) >= 0
             and s * (ax * qy) >= 0 and s * (-qy * bx) >= 0)
-
-
-@njit(inline="always")
-def _hpush(hk, hv, size, key, val):
-    i = size
-    while i > 0:
-        p = (i - 1) >> 1
-        if hk[p] <= key:
-            break
-        hk[i] = hk[p]
-        hv[i] = hv[p]
-        i = p
-    hk[i] = key
-    hv[i] = val
-    return size + 1
-
-
-@njit(inline="always")
-def _hpop(hk, hv, size):
-    """Remove the top (read ``hk[0]``, ``hv[0]`` first). Returns the new size."""
-    size -= 1
-    key = hk[size]
-    val = hv[size]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= size:
-            break
-        if c + 1 < size and hk[c + 1] < hk[c]:
-            c += 1
-        if hk[c] >= key:
-            break
-        hk[i] = hk[c]
-        hv[i] = hv[c]
-        i = c
-    if size > 0:
-        hk[i] = key
-        hv[i] = val
-    return size
 
 
 @njit(cache=True)

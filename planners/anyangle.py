@@ -63,7 +63,7 @@ from scipy import ndimage
 
 from . import _kernels_anyangle as KA
 from .grid import OccupancyGrid
-from .search import PlanResult, _cell, _check_grid, _xy
+from .search import PlanResult, _cell, _check_grid, planning_cells
 
 __all__ = ["AnyAngleResult", "any_angle_shortest_path", "any_angle_shortest_path_world"]
 
@@ -212,30 +212,5 @@ def any_angle_shortest_path_world(grid: OccupancyGrid, start_xy, goal_xy,
             pair, lies outside the map, in an occupied cell, or within ``robot_radius`` of an
             obstacle; a negative or non-finite ``robot_radius``.
     """
-    _check_grid(grid)
-    try:
-        radius = float(robot_radius)
-    except (TypeError, ValueError):
-        raise ValueError(f"robot_radius must be a finite number >= 0, got {robot_radius!r}") from None
-    if not math.isfinite(radius) or radius < 0:
-        raise ValueError(f"robot_radius must be a finite number >= 0, got {robot_radius!r}")
-    inflated = grid.inflate(radius) if radius > 0 else grid
-    cells = []
-    xmin, xmax, ymin, ymax = grid.extent
-    for name, v in (("start", start_xy), ("goal", goal_xy)):
-        x, y = _xy(v, name)
-        r, c = (int(t) for t in grid.world_to_cell((x, y)))
-        if not grid.in_bounds((r, c)):
-            raise ValueError(
-                f"{name} ({x:g}, {y:g}) lies outside the map "
-                f"(x in [{xmin:g}, {xmax:g}), y in [{ymin:g}, {ymax:g}))"
-            )
-        if grid.occupied[r, c]:
-            raise ValueError(f"{name} ({x:g}, {y:g}) lies in an occupied cell ({r}, {c})")
-        if inflated.occupied[r, c]:
-            raise ValueError(
-                f"{name} ({x:g}, {y:g}) lies within robot_radius={radius:g} of an obstacle "
-                f"(cell ({r}, {c}) is occupied in the inflated map)"
-            )
-        cells.append((r, c))
-    return _solve(inflated, cells[0], cells[1])
+    inflated, start, goal = planning_cells(grid, start_xy, goal_xy, robot_radius)
+    return _solve(inflated, start, goal)

@@ -46,6 +46,7 @@ __all__ = [
     "path_metrics",
     "plan",
     "plan_world",
+    "planning_cells",
     "theta_star",
 ]
 
@@ -541,6 +542,25 @@ def plan_world(grid: OccupancyGrid, start_xy, goal_xy, method: str = "improved",
             which point and why); a negative or non-finite ``robot_radius``; plus the errors
             of :func:`plan`.
     """
+    if method not in _METHOD_KW:
+        _check_grid(grid)
+        raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
+    inflated, start, goal = planning_cells(grid, start_xy, goal_xy, robot_radius)
+    return plan(inflated, start, goal, method=method, **kwargs)
+
+
+def planning_cells(grid: OccupancyGrid, start_xy, goal_xy, robot_radius: float = 0.0):
+    """The corroded map and the start and goal cells of a world-coordinate query.
+
+    Returns ``(grid inflated by robot_radius, start cell, goal cell)``; the cells are those
+    containing ``start_xy`` / ``goal_xy``. Used by :func:`plan_world` and
+    :func:`~astarlab.planners.any_angle_shortest_path_world`.
+
+    Raises:
+        ValueError: a point that is not a finite pair, lies outside the map, lies in an
+            occupied cell, or lies within ``robot_radius`` of an obstacle (the message says
+            which point and why); a negative or non-finite ``robot_radius``.
+    """
     _check_grid(grid)
     try:
         radius = float(robot_radius)
@@ -548,8 +568,6 @@ def plan_world(grid: OccupancyGrid, start_xy, goal_xy, method: str = "improved",
         raise ValueError(f"robot_radius must be a finite number >= 0, got {robot_radius!r}") from None
     if not math.isfinite(radius) or radius < 0:
         raise ValueError(f"robot_radius must be a finite number >= 0, got {robot_radius!r}")
-    if method not in _METHOD_KW:
-        raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
     inflated = grid.inflate(radius) if radius > 0 else grid
     cells = []
     xmin, xmax, ymin, ymax = grid.extent
@@ -569,7 +587,7 @@ def plan_world(grid: OccupancyGrid, start_xy, goal_xy, method: str = "improved",
                 f"(cell ({r}, {c}) is occupied in the inflated map)"
             )
         cells.append((r, c))
-    return plan(inflated, cells[0], cells[1], method=method, **kwargs)
+    return inflated, cells[0], cells[1]
 
 
 # ------------------------------------------------------------------ metrics

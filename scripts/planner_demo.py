@@ -1,7 +1,7 @@
 """Demo: traditional A* vs the paper's improved A* (loop iterative optimization) vs Theta*.
 
-Run as ``python -m astarlab.planners.demo [--out results/demo_planners.png]`` (or
-``python planners/demo.py`` from the repo root). It plans on a real ROS map when the shared
+Run as ``python scripts/planner_demo.py [--out results/demo_planners.png]`` from the repo root
+(a script, not part of the installed library). It plans on a real ROS map when the shared
 data is present (``../shared/data/rosmaps/depot.yaml`` by default, inflated by the robot
 radius -- the paper's "binarized and corroded" map), otherwise on a generated 400 x 280 lab
 grid, draws the paths and every optimization layer, writes the PNG and prints a table of

@@ -79,7 +79,6 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pymunk
 from numba import njit
-from pymunk._chipmunk_cffi import lib as _cp
 
 from .humans import (
     HI_COLS,
@@ -108,6 +107,7 @@ from .humans import (
     social_force_step,
 )
 from .lidar import build_bins, cast_rays_rotated, min_distance_to_rects, point_rect_distance
+from .physics import get_angle, get_velocity, set_velocity
 
 __all__ = ["COLLISION_HUMAN", "COLLISION_ROBOT", "COLLISION_WALL", "World", "merge_rectangles"]
 
@@ -550,8 +550,8 @@ class World:
     def _robot_velocity_func(self, body, gravity, damping, dt) -> None:
         # pymunk's velocity callback: runs inside Space.step after collision detection and
         # before the contact solver, so contacts correct the commanded velocity.
-        # (_cp.cpBodySetVelocity is what the Body.velocity setter calls.)
-        _cp.cpBodySetVelocity(body._body, self._vxy)
+        # (set_velocity: what the Body.velocity setter does, see envs/physics.py)
+        set_velocity(body, self._vxy)
 
     def _on_robot_wall(self, arbiter, space, data) -> None:
         self.collided_obstacle = True
@@ -591,8 +591,7 @@ class World:
 
         # drive along the chord of this step's arc: heading + w dt / 2
         body = self.robot_body
-        cb = body._body
-        th_mid = _cp.cpBodyGetAngle(cb) + 0.5 * self._w * dt
+        th_mid = get_angle(body) + 0.5 * self._w * dt
         self._vxy = (self._v * math.cos(th_mid), self._v * math.sin(th_mid))
 
         nfin = 0
@@ -617,9 +616,8 @@ class World:
             )
             # The kinematic bodies move at the step's mean velocity, so pymunk carries them from
             # the old to the new position (to rounding, ~1e-15 m) while the robot meets them.
-            set_v = _cp.cpBodySetVelocity
             for hb, (_, _, vx, vy) in zip(self.human_bodies, motion.tolist()):
-                set_v(hb._body, (vx, vy))
+                set_velocity(hb, (vx, vy))
         body.angular_velocity = self._w
         h = dt / self.substeps
         step = self.space.step
@@ -630,7 +628,7 @@ class World:
         # substep). Near walls or people every substep runs the velocity_func.
         free = False
         if not self.always_velocity_func:
-            vb = _cp.cpBodyGetVelocity(cb)
+            vb = get_velocity(body)
             travel = max(math.hypot(vb.x, vb.y), abs(self._v)) * dt
             x, y, _ = self._pose
             free = _contact_free(
@@ -653,7 +651,7 @@ class World:
                 body.velocity_func = pymunk.Body.update_velocity
                 self._vf_on = False
             step(h)
-            _cp.cpBodySetVelocity(cb, self._vxy)
+            set_velocity(body, self._vxy)
             for _ in range(self.substeps - 1):
                 step(h)
         else:

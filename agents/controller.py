@@ -57,7 +57,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit
 
-__all__ = ["RPPParams", "RegulatedPurePursuit"]
+__all__ = ["RPPParams", "RegulatedPurePursuit", "chord_clearance", "field_at", "point_at", "wrap_to_pi"]
 
 _NO_STAMP = np.zeros((1, 1))
 
@@ -162,7 +162,7 @@ def _project(path, cum, seg0, s_max, x, y):
 
 
 @njit(cache=True)
-def _point_at(path, cum, s):
+def point_at(path, cum, s):
     """Point at arc length s (clamped to the path)."""
     n = path.shape[0]
     if s <= 0.0 or n == 1:
@@ -184,7 +184,7 @@ def _carrot(path, cum, seg0, s0, x, y, L):
     Returns (cx, cy, arc length of the carrot); the last point when all of the rest is closer.
     """
     n = path.shape[0]
-    px, py = _point_at(path, cum, s0)
+    px, py = point_at(path, cum, s0)
     L2 = L * L
     if (px - x) * (px - x) + (py - y) * (py - y) >= L2:
         return px, py, s0
@@ -217,7 +217,7 @@ def _carrot(path, cum, seg0, s0, x, y, L):
 
 
 @njit(cache=True)
-def _field_at(clear, ox, oy, res, x, y):
+def field_at(clear, ox, oy, res, x, y):
     """The clearance field at the world point (x, y): bilinear interpolation between the four
     surrounding cell centres (0 outside the map; the smallest corner where one is infinite),
     minus the interpolation's error bound for a distance field: near a convex obstacle corner the
@@ -247,14 +247,14 @@ def _field_at(clear, ox, oy, res, x, y):
 
 
 @njit(cache=True)
-def _chord_clearance(clear, ox, oy, res, x0, y0, x1, y1):
+def chord_clearance(clear, ox, oy, res, x0, y0, x1, y1):
     """Minimum of the (interpolated) clearance field sampled every half cell along the chord."""
     length = math.hypot(x1 - x0, y1 - y0)
     n = int(length / (0.5 * res)) + 1
     best = np.inf
     for k in range(n + 1):
         t = k / n
-        v = _field_at(clear, ox, oy, res, x0 + t * (x1 - x0), y0 + t * (y1 - y0))
+        v = field_at(clear, ox, oy, res, x0 + t * (x1 - x0), y0 + t * (y1 - y0))
         if v < best:
             best = v
     return best
@@ -268,8 +268,8 @@ def _path_clearance(clear, path, cum, s0, s1, ox, oy, res):
     n = int((s1 - s0) / (0.5 * res)) + 1
     best = np.inf
     for k in range(n + 1):
-        px, py = _point_at(path, cum, s0 + (s1 - s0) * k / n)
-        v = _field_at(clear, ox, oy, res, px, py)
+        px, py = point_at(path, cum, s0 + (s1 - s0) * k / n)
+        v = field_at(clear, ox, oy, res, px, py)
         if v < best:
             best = v
     return best
@@ -317,7 +317,7 @@ def _arc_ok(clear, need, stamp, t_min, use_dyn, ox, oy, res, x, y, th, cx, cy):
         row = int(math.floor((py - oy) / res))
         if not (0 <= row < h and 0 <= col < w):
             return False
-        if _field_at(clear, ox, oy, res, px, py) < need:
+        if field_at(clear, ox, oy, res, px, py) < need:
             return False
         if use_dyn:
             inside = stamp[row, col] >= t_min
@@ -328,7 +328,9 @@ def _arc_ok(clear, need, stamp, t_min, use_dyn, ox, oy, res, x, y, th, cx, cy):
     return True
 
 
-def _wrap(a: float) -> float:
+def wrap_to_pi(a: float) -> float:
+    """A scalar angle wrapped to ``[-pi, pi)`` (``math`` floats; the array version is
+    :func:`~astarlab.agents.base.wrap_angle`)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
@@ -469,7 +471,7 @@ class RegulatedPurePursuit:
         """The static clearance field at a world point (``inf`` without a field)."""
         if self._clear is None:
             return math.inf
-        return float(_field_at(self._clear, self._ox, self._oy, self._res, float(x), float(y)))
+        return float(field_at(self._clear, self._ox, self._oy, self._res, float(x), float(y)))
 
     def _clear_carrot(self, x: float, y: float, th: float, L: float, dynamic):
         """Step 2's clearance check: ``(cx, cy, cs, rotate, blocked)``.
@@ -488,7 +490,7 @@ class RegulatedPurePursuit:
             stamp, t_min, use_dyn = _NO_STAMP, 0.0, False
         else:
             stamp, t_min, use_dyn = dynamic[0], float(dynamic[1]), True
-        here = _field_at(clear, ox, oy, res, x, y)
+        here = field_at(clear, ox, oy, res, x, y)
         base = min(p.arc_clearance, here)  # never demand more clearance than the robot has now
         fallback = None
         c, s_ = math.cos(th), math.sin(th)
@@ -528,7 +530,7 @@ class RegulatedPurePursuit:
         if self.carrot is None:
             return 0.0
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        angle = _wrap(math.atan2(self.carrot[1] - y, self.carrot[0] - x) - th)
+        angle = wrap_to_pi(math.atan2(self.carrot[1] - y, self.carrot[0] - x) - th)
         if abs(angle) < min_angle:
             return 0.0
         return self._rotate(angle, float(velocity[1]), dt)

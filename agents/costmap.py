@@ -42,7 +42,7 @@ from numba import njit
 
 from ..planners.grid import OccupancyGrid
 
-__all__ = ["DynamicCostmap", "path_blocked"]
+__all__ = ["DynamicCostmap", "nearest_free", "path_blocked"]
 
 
 @njit(cache=True)
@@ -233,6 +233,27 @@ def path_blocked(path, cum, s0, s1, stamp, t_min, static_occ, ox, oy, res):
                 return s
         s += step
     return -1.0
+
+
+def nearest_free(free: np.ndarray, cell, radius_cells: int):
+    """Nearest cell (Euclidean) of ``free`` to ``cell`` within ``radius_cells``, or None."""
+    r, c = int(cell[0]), int(cell[1])
+    h, w = free.shape
+    if 0 <= r < h and 0 <= c < w and free[r, c]:
+        return r, c
+    r0, r1 = max(0, r - radius_cells), min(h, r + radius_cells + 1)
+    c0, c1 = max(0, c - radius_cells), min(w, c + radius_cells + 1)
+    if r0 >= r1 or c0 >= c1:
+        return None
+    win = free[r0:r1, c0:c1]
+    rr, cc = np.nonzero(win)
+    if len(rr) == 0:
+        return None
+    d2 = (rr + r0 - r) ** 2 + (cc + c0 - c) ** 2
+    k = int(np.argmin(d2))
+    if d2[k] > radius_cells * radius_cells:
+        return None
+    return int(rr[k] + r0), int(cc[k] + c0)
 
 
 class DynamicCostmap:

@@ -108,8 +108,8 @@ import numpy as np
 
 from ..planners.grid import OccupancyGrid
 from .base import Agent
-from .controller import RegulatedPurePursuit, RPPParams, _chord_clearance, _field_at, _point_at
-from .costmap import DynamicCostmap
+from .controller import RegulatedPurePursuit, RPPParams, chord_clearance, field_at, point_at
+from .costmap import DynamicCostmap, nearest_free
 from .stop_and_turn import StopAndTurn
 
 __all__ = ["PlannerAgent"]
@@ -120,27 +120,6 @@ _AGENT_NAMES = {"improved": "improved_astar", "astar": "astar", "theta_star": "t
 
 _RPP_DEFAULTS = {name: getattr(RPPParams(), name) for name in RPPParams.names()}
 del _RPP_DEFAULTS["arc_clearance"]  # default depends on the robot radius and margin (see PARAMS)
-
-
-def _nearest_free(free: np.ndarray, cell, radius_cells: int):
-    """Nearest cell (Euclidean) of ``free`` to ``cell`` within ``radius_cells``, or None."""
-    r, c = int(cell[0]), int(cell[1])
-    h, w = free.shape
-    if 0 <= r < h and 0 <= c < w and free[r, c]:
-        return r, c
-    r0, r1 = max(0, r - radius_cells), min(h, r + radius_cells + 1)
-    c0, c1 = max(0, c - radius_cells), min(w, c + radius_cells + 1)
-    if r0 >= r1 or c0 >= c1:
-        return None
-    win = free[r0:r1, c0:c1]
-    rr, cc = np.nonzero(win)
-    if len(rr) == 0:
-        return None
-    d2 = (rr + r0 - r) ** 2 + (cc + c0 - c) ** 2
-    k = int(np.argmin(d2))
-    if d2[k] > radius_cells * radius_cells:
-        return None
-    return int(rr[k] + r0), int(cc[k] + c0)
 
 
 class PlannerAgent(Agent):
@@ -324,7 +303,7 @@ class PlannerAgent(Agent):
         g = self._costmap.grid
         cell = g.world_to_cell(np.asarray(xy, dtype=np.float64))
         rad = max(1, int(math.ceil(self.params["snap_radius"] / g.resolution)))
-        return _nearest_free(free, cell, rad), (int(cell[0]), int(cell[1]))
+        return nearest_free(free, cell, rad), (int(cell[0]), int(cell[1]))
 
     def _goal_tail(self, pts: np.ndarray) -> np.ndarray:
         """Replace/append the true goal at the end of a path planned to the goal's (snapped) cell."""
@@ -353,8 +332,8 @@ class PlannerAgent(Agent):
         g = self._costmap.grid
         ox, oy = g.origin
         res = g.resolution
-        here = _field_at(self._clearance, ox, oy, res, self._goal[0], self._goal[1])
-        seg = _chord_clearance(self._clearance, ox, oy, res, float(last[0]), float(last[1]),
+        here = field_at(self._clearance, ox, oy, res, self._goal[0], self._goal[1])
+        seg = chord_clearance(self._clearance, ox, oy, res, float(last[0]), float(last[1]),
                                float(self._goal[0]), float(self._goal[1]))
         return seg >= min(need, here) - 1e-9
 
@@ -684,11 +663,11 @@ class PlannerAgent(Agent):
             return True
         g = self._costmap.grid
         ox, oy = g.origin
-        here = _field_at(self._clearance, ox, oy, g.resolution, pose[0], pose[1])
+        here = field_at(self._clearance, ox, oy, g.resolution, pose[0], pose[1])
         back = 2.0 * self.params["backoff_speed"] * self.dt
         bx = pose[0] - back * math.cos(pose[2])
         by = pose[1] - back * math.sin(pose[2])
-        return _field_at(self._clearance, ox, oy, g.resolution, bx, by) >= min(need, here)
+        return field_at(self._clearance, ox, oy, g.resolution, bx, by) >= min(need, here)
 
     def _rear_clear(self, ranges) -> bool:
         rr = self.robot_radius
@@ -717,4 +696,4 @@ def _time_to_collision(xr, yr, v: float, w: float, radius: float, horizon: float
 
 
 def _point(ctrl: RegulatedPurePursuit, s: float):
-    return _point_at(ctrl.path, ctrl.cum, float(s))
+    return point_at(ctrl.path, ctrl.cum, float(s))

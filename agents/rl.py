@@ -291,14 +291,14 @@ class SubgoalTracker:
 
     def _plan(self, pose) -> None:
         from ..planners import plan
-        from .planner_agent import _nearest_free
+        from .costmap import nearest_free
 
         g = self._inflated
         free = ~np.asarray(g.occupied, dtype=bool)
         rad = max(1, int(math.ceil(self.snap_radius / g.resolution)))
         raw = tuple(int(v) for v in g.world_to_cell(pose[:2]))
-        start = _nearest_free(free, raw, rad)
-        goal = _nearest_free(free, tuple(int(v) for v in g.world_to_cell(self._goal)), rad)
+        start = nearest_free(free, raw, rad)
+        goal = nearest_free(free, tuple(int(v) for v in g.world_to_cell(self._goal)), rad)
         pts = None
         if start is not None and goal is not None:
             t0 = time.perf_counter()

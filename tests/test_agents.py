@@ -19,8 +19,7 @@ import pytest
 from astarlab.agents import AGENT_NAMES, agent_params, make_agent
 from astarlab.agents.apf import APFAgent
 from astarlab.agents.controller import RegulatedPurePursuit, RPPParams, _carrot, _project
-from astarlab.agents.costmap import DynamicCostmap, _stamp_discs, path_blocked
-from astarlab.agents.planner_agent import _nearest_free
+from astarlab.agents.costmap import DynamicCostmap, _stamp_discs, nearest_free, path_blocked
 from astarlab.planners.grid import OccupancyGrid
 
 
@@ -347,7 +346,7 @@ def test_nearest_free_matches_brute_force():
     for _ in range(30):
         free = rng.random((40, 50)) < 0.15
         cell = (int(rng.integers(0, 40)), int(rng.integers(0, 50)))
-        got = _nearest_free(free, cell, 8)
+        got = nearest_free(free, cell, 8)
         cand = np.argwhere(free)
         d2 = np.sum((cand - cell) ** 2, axis=1)
         ok = d2 <= 64
@@ -761,7 +760,7 @@ def test_table2_stop_and_turn_improved_astar_turns_less_than_astar():
 
 # ============================================================ static clearance while driving
 def test_interpolated_clearance_field_is_a_lower_bound_of_the_true_distance():
-    from astarlab.agents.controller import _field_at
+    from astarlab.agents.controller import field_at
 
     rng = np.random.default_rng(11)
     res = 0.05
@@ -779,7 +778,7 @@ def test_interpolated_clearance_field_is_a_lower_bound_of_the_true_distance():
         dx = np.maximum(np.maximum(lo[:, 0] - x, x - hi[:, 0]), 0.0)
         dy = np.maximum(np.maximum(lo[:, 1] - y, y - hi[:, 1]), 0.0)
         true = float(np.min(np.hypot(dx, dy)))
-        f = _field_at(clear, ox, oy, res, x, y)
+        f = field_at(clear, ox, oy, res, x, y)
         if true > 0.1:  # well outside the obstacles
             worst = max(worst, f - true)
     assert worst <= 1e-9, worst

@@ -10,6 +10,7 @@ from gymnasium import spaces
 from numba import njit
 
 from . import scenarios as _sc
+from .maps import grid_cache, inflated, ros_map
 
 __all__ = ["AStarLabEnv", "OUTCOMES", "default_config"]
 
@@ -173,7 +174,7 @@ def _validate(cfg: dict) -> None:
     if name.startswith("ros:"):
         if not name[4:].strip():
             raise ValueError("scenario 'ros:' needs a map path: 'ros:/path/to/map.yaml'")
-        _sc._ros_map(name[4:].strip())  # readable? (cached)
+        ros_map(name[4:].strip())  # readable? (cached)
     rm = cfg["render_mode"]
     if rm is not None and rm not in AStarLabEnv.metadata["render_modes"]:
         raise ValueError(
@@ -417,9 +418,9 @@ class AStarLabEnv(gym.Env):
         radius, cell, goal cell)."""
         from astarlab.planners import OccupancyGrid, geodesic_distance
 
-        c = _sc._cache(grid)
+        c = grid_cache(grid)
         k = max(1, int(round(cell / grid.resolution))) if cell > 0 else 1
-        fine = _sc.inflated(grid, radius)
+        fine = inflated(grid, radius)
         if k > 1:
             ckey = ("field_grid", round(radius, 9), k)
             cg = c.get(ckey)

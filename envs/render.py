@@ -51,7 +51,7 @@ class Renderer:
         cols = np.clip((px / grid.resolution).astype(np.int64), 0, grid.width - 1)
         rows = np.clip(((ymax - ymin - py) / grid.resolution).astype(np.int64), 0, grid.height - 1)
         occ = grid.occupied[np.ix_(rows, cols)]
-        from .scenarios import inflated
+        from .maps import inflated
 
         infl = inflated(grid, self.robot_radius).occupied[np.ix_(rows, cols)]
         img = np.empty((self.height, self.width, 3), dtype=np.uint8)

@@ -38,11 +38,11 @@ static 20 %). Preferred speeds are uniform in ``human_speed``.
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
+
+from .maps import crossing_map, grid_cache, inflated, lab_map, ros_map
 
 #: The paper's Table 2 start -> goal pairs in the lab frame, metres. Each point is free
 #: after inflating the lab map by 0.2 m and by 0.3 m, and each pair is connected.
@@ -63,6 +63,8 @@ __all__ = [
     "Scenario",
     "STANDING_ROUTES",
     "TABLE2_PAIRS",
+    "crossing_map",
+    "inflated",
     "lab_map",
     "make_scenario",
     "scenario_names",
@@ -161,67 +163,7 @@ class Scenario:
 
 
 # ------------------------------------------------------------------ map caches
-_LAB_GRID = None
-_ROS_GRIDS: dict = {}
-# per-grid derived data (inflations, components, people's coarse grid), keyed by id(grid);
-# OccupancyGrid defines __eq__ and so is unhashable, hence ids plus a finalizer.
-_CACHE: dict[int, tuple[weakref.ref, dict]] = {}
-
-
-def _freeze(grid):
-    grid.occupied.flags.writeable = False
-    return grid
-
-
-def lab_map():
-    """The lab's :class:`~astarlab.planners.OccupancyGrid` (loaded once; arrays read-only)."""
-    global _LAB_GRID
-    if _LAB_GRID is None:
-        from astarlab.planners import OccupancyGrid
-
-        path = Path(__file__).resolve().parent / "maps" / "lab.yaml"
-        _LAB_GRID = _freeze(OccupancyGrid.from_ros_yaml(path))
-    return _LAB_GRID
-
-
-def _ros_map(path_str: str):
-    from astarlab.planners import OccupancyGrid
-
-    path = Path(path_str).expanduser()
-    try:
-        key = (str(path.resolve()), path.stat().st_mtime_ns)
-    except OSError as exc:
-        raise ValueError(f"scenario 'ros:{path_str}': cannot read the map YAML ({exc})") from exc
-    grid = _ROS_GRIDS.get(key)
-    if grid is None:
-        try:
-            grid = OccupancyGrid.from_ros_yaml(path)
-        except (OSError, ValueError) as exc:
-            raise ValueError(f"scenario 'ros:{path_str}': unreadable map: {exc}") from exc
-        if len(_ROS_GRIDS) > 8:
-            _ROS_GRIDS.clear()
-        grid = _ROS_GRIDS.setdefault(key, _freeze(grid))
-    return grid
-
-
-def _cache(grid) -> dict:
-    key = id(grid)
-    hit = _CACHE.get(key)
-    if hit is not None and hit[0]() is grid:
-        return hit[1]
-    c: dict = {}
-    _CACHE[key] = (weakref.ref(grid), c)
-    weakref.finalize(grid, _CACHE.pop, key, None)
-    return c
-
-
-def inflated(grid, radius: float):
-    """``grid.inflate(radius)``, cached per grid object (read-only result)."""
-    c = _cache(grid)
-    key = ("inflate", round(float(radius), 9))
-    if key not in c:
-        c[key] = _freeze(grid.inflate(radius))
-    return c[key]
+# lab_map, crossing_map and inflated live in astarlab.envs.maps; re-exported here.
 
 
 def _components(grid, radius: float):
@@ -233,7 +175,7 @@ def _components(grid, radius: float):
     """
     from scipy import ndimage
 
-    c = _cache(grid)
+    c = grid_cache(grid)
     key = ("labels", round(float(radius), 9))
     if key not in c:
         g = inflated(grid, radius)
@@ -265,7 +207,7 @@ class _HumanMap:
 
 
 def _human_map(grid, radius: float) -> _HumanMap:
-    c = _cache(grid)
+    c = grid_cache(grid)
     key = ("humans", round(float(radius), 9))
     if key not in c:
         c[key] = _HumanMap(grid, radius)
@@ -373,7 +315,7 @@ def _sample_start_goal(grid, rng, cfg, name: str, start=None, goal=None):
 
 def _component_points(grid, radius: float, comp: int) -> np.ndarray:
     """World centres of the cells of component ``comp`` (cached)."""
-    c = _cache(grid)
+    c = grid_cache(grid)
     key = ("points", round(float(radius), 9), comp)
     if key not in c:
         labels, _ = _components(grid, radius)
@@ -566,7 +508,7 @@ def _lab(rng, cfg, start=None, goal=None) -> Scenario:
 
 def _ros(path: str):
     def make(rng, cfg, start=None, goal=None) -> Scenario:
-        return _scenario_from_map(f"ros:{path}", _ros_map(path), rng, cfg, start, goal)
+        return _scenario_from_map(f"ros:{path}", ros_map(path), rng, cfg, start, goal)
 
     return make
 
@@ -737,41 +679,6 @@ STANDING_ROUTES: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = (
     ((-2.0, -2.2), (2.0, 2.2)),  # south-west -> north-east diagonal
 )
 CROSSING_GOAL = (4.0, 0.0)
-_CROSSING_GRID = None
-
-
-def crossing_map():
-    """The 10 m x 6 m crossing room (0.05 m cells, origin (-5, -3)): walls, shelves and
-    cabinets along the walls and two pillars well off the robot's route."""
-    global _CROSSING_GRID
-    if _CROSSING_GRID is None:
-        from astarlab.planners import OccupancyGrid
-
-        res = 0.05
-        H, W = 120, 200
-        ox, oy = -5.0, -3.0
-        xc = ox + (np.arange(W) + 0.5) * res
-        yc = oy + (np.arange(H) + 0.5) * res
-        occ = np.zeros((H, W), dtype=bool)
-        rects = [
-            (-5.0, -3.0, 5.0, -2.9),
-            (-5.0, 2.9, 5.0, 3.0),
-            (-5.0, -3.0, -4.9, 3.0),
-            (4.9, -3.0, 5.0, 3.0),
-            (-4.9, 2.6, -2.6, 2.9),  # shelves on the north wall
-            (2.2, 2.6, 4.9, 2.9),
-            (-4.9, -2.9, -3.4, -2.6),  # cabinets on the south wall
-            (2.8, -2.9, 4.9, -2.6),
-            (-4.9, -1.2, -4.6, -0.6),  # radiators by the robot's start
-            (-4.9, 0.6, -4.6, 1.2),
-        ]
-        for x0, y0, x1, y1 in rects:
-            occ[np.ix_((yc >= y0 - 1e-9) & (yc <= y1 + 1e-9), (xc >= x0 - 1e-9) & (xc <= x1 + 1e-9))] = True
-        yy, xx = np.meshgrid(yc, xc, indexing="ij")
-        for px, py, pr in ((-2.5, -1.6, 0.2), (3.2, 1.2, 0.2)):
-            occ |= (xx - px) ** 2 + (yy - py) ** 2 <= pr * pr
-        _CROSSING_GRID = _freeze(OccupancyGrid.from_array(occ, res, (ox, oy)))
-    return _CROSSING_GRID
 
 
 def _crossing(rng, cfg, start=None, goal=None) -> Scenario:

@@ -1,0 +1,128 @@
+"""Maps of the envs and their per-grid caches: the lab, the crossing room, ROS maps, inflations.
+
+The grids returned here are shared and read-only (``occupied`` is not writeable); the
+env, the renderer and the scenario generators all load maps through this module.
+
+* :func:`lab_map` -- the paper's 10 m x 7 m lab (``lab.yaml`` beside this file, written
+  by :mod:`astarlab.envs.maps.make_lab`), loaded once.
+* :func:`crossing_map` -- the 10 m x 6 m room of the ``"crossing"`` scenario, built once.
+* :func:`ros_map` -- any ROS ``map_server`` YAML, cached per (resolved path, file mtime).
+* :func:`grid_cache` -- a dict of derived data for one grid object (inflations, components,
+  distance fields, ...), dropped when the grid is garbage-collected.
+* :func:`inflated` -- ``grid.inflate(radius)``, cached per grid object.
+
+Importing this module is cheap (numpy only); the planners load on first use.
+"""
+
+from __future__ import annotations
+
+import weakref
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["crossing_map", "freeze", "grid_cache", "inflated", "lab_map", "ros_map"]
+
+_LAB_GRID = None
+_CROSSING_GRID = None
+_ROS_GRIDS: dict = {}
+# per-grid derived data (inflations, components, people's coarse grid), keyed by id(grid);
+# OccupancyGrid defines __eq__ and so is unhashable, hence ids plus a finalizer.
+_CACHE: dict[int, tuple[weakref.ref, dict]] = {}
+
+
+def freeze(grid):
+    """Make ``grid.occupied`` read-only (shared grids); returns ``grid``."""
+    grid.occupied.flags.writeable = False
+    return grid
+
+
+def lab_map():
+    """The lab's :class:`~astarlab.planners.OccupancyGrid` (loaded once; arrays read-only)."""
+    global _LAB_GRID
+    if _LAB_GRID is None:
+        from astarlab.planners import OccupancyGrid
+
+        path = Path(__file__).resolve().parent / "lab.yaml"
+        _LAB_GRID = freeze(OccupancyGrid.from_ros_yaml(path))
+    return _LAB_GRID
+
+
+def ros_map(path_str: str):
+    """The ROS ``map_server`` map at ``path_str`` (a YAML path; ``~`` expanded), cached per
+    (resolved path, modification time) -- at most 9 maps, then the cache is cleared.
+
+    Raises ``ValueError`` (``"scenario 'ros:<path>': ..."``) when the YAML or its image
+    cannot be read."""
+    from astarlab.planners import OccupancyGrid
+
+    path = Path(path_str).expanduser()
+    try:
+        key = (str(path.resolve()), path.stat().st_mtime_ns)
+    except OSError as exc:
+        raise ValueError(f"scenario 'ros:{path_str}': cannot read the map YAML ({exc})") from exc
+    grid = _ROS_GRIDS.get(key)
+    if grid is None:
+        try:
+            grid = OccupancyGrid.from_ros_yaml(path)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"scenario 'ros:{path_str}': unreadable map: {exc}") from exc
+        if len(_ROS_GRIDS) > 8:
+            _ROS_GRIDS.clear()
+        grid = _ROS_GRIDS.setdefault(key, freeze(grid))
+    return grid
+
+
+def grid_cache(grid) -> dict:
+    """The cache dict of derived data for ``grid`` (this grid object; dropped with it)."""
+    key = id(grid)
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0]() is grid:
+        return hit[1]
+    c: dict = {}
+    _CACHE[key] = (weakref.ref(grid), c)
+    weakref.finalize(grid, _CACHE.pop, key, None)
+    return c
+
+
+def inflated(grid, radius: float):
+    """``grid.inflate(radius)``, cached per grid object (read-only result)."""
+    c = grid_cache(grid)
+    key = ("inflate", round(float(radius), 9))
+    if key not in c:
+        c[key] = freeze(grid.inflate(radius))
+    return c[key]
+
+
+def crossing_map():
+    """The 10 m x 6 m crossing room (0.05 m cells, origin (-5, -3)): walls, shelves and
+    cabinets along the walls and two pillars well off the robot's route."""
+    global _CROSSING_GRID
+    if _CROSSING_GRID is None:
+        from astarlab.planners import OccupancyGrid
+
+        res = 0.05
+        H, W = 120, 200
+        ox, oy = -5.0, -3.0
+        xc = ox + (np.arange(W) + 0.5) * res
+        yc = oy + (np.arange(H) + 0.5) * res
+        occ = np.zeros((H, W), dtype=bool)
+        rects = [
+            (-5.0, -3.0, 5.0, -2.9),
+            (-5.0, 2.9, 5.0, 3.0),
+            (-5.0, -3.0, -4.9, 3.0),
+            (4.9, -3.0, 5.0, 3.0),
+            (-4.9, 2.6, -2.6, 2.9),  # shelves on the north wall
+            (2.2, 2.6, 4.9, 2.9),
+            (-4.9, -2.9, -3.4, -2.6),  # cabinets on the south wall
+            (2.8, -2.9, 4.9, -2.6),
+            (-4.9, -1.2, -4.6, -0.6),  # radiators by the robot's start
+            (-4.9, 0.6, -4.6, 1.2),
+        ]
+        for x0, y0, x1, y1 in rects:
+            occ[np.ix_((yc >= y0 - 1e-9) & (yc <= y1 + 1e-9), (xc >= x0 - 1e-9) & (xc <= x1 + 1e-9))] = True
+        yy, xx = np.meshgrid(yc, xc, indexing="ij")
+        for px, py, pr in ((-2.5, -1.6, 0.2), (3.2, 1.2, 0.2)):
+            occ |= (xx - px) ** 2 + (yy - py) ** 2 <= pr * pr
+        _CROSSING_GRID = freeze(OccupancyGrid.from_array(occ, res, (ox, oy)))
+    return _CROSSING_GRID

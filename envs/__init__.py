@@ -3,7 +3,8 @@
 Importing this package is cheap: the names below load their modules (pymunk, numba,
 scipy) on first use.
 
-* :class:`AStarLabEnv`, :func:`default_config` -- the env (:mod:`astarlab.envs.env`).
+* :class:`AStarLabEnv` -- the env (:mod:`astarlab.envs.env`); :func:`default_config` -- its
+  configuration keys and defaults (:mod:`astarlab.envs.config`).
 * :func:`make_scenario`, :class:`Scenario`, :class:`HumanSpec`, :data:`SCENARIOS`,
   :data:`TABLE2_PAIRS` -- scenario generators (:mod:`astarlab.envs.scenarios`).
 * :class:`World` -- the pymunk world (:mod:`astarlab.envs.world`).
@@ -15,7 +16,7 @@ import importlib
 
 _EXPORTS = {
     "AStarLabEnv": "env",
-    "default_config": "env",
+    "default_config": "config",
     "make_scenario": "scenarios",
     "Scenario": "scenarios",
     "HumanSpec": "scenarios",

@@ -7,179 +7,15 @@ import math
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from numba import njit
 
 from . import scenarios as _sc
-from .maps import grid_cache, inflated, ros_map
+from .config import RENDER_MODES, default_config, episode_config, make_config
+from .reward import GeodesicPotential, Reward, geodesic_field, min_gap
 
 __all__ = ["AStarLabEnv", "OUTCOMES", "default_config"]
 
 OUTCOMES = ("running", "success", "collision_obstacle", "collision_human", "timeout")
 GOAL_DISTANCE_CAP = 30.0
-
-# keys that shape the observation / action spaces: fixed at construction
-_SPACE_KEYS = ("lidar_beams", "v_max", "w_max", "render_mode", "render_size")
-_RESET_ONLY_KEYS = ("start", "goal", "humans")
-
-
-def default_config() -> dict:
-    """The env's configuration keys and defaults (a fresh dict).
-
-    Make kwargs (``gym.make("AStarLab-v0", **kwargs)`` or ``AStarLabEnv(config, **kwargs)``)
-    update it; ``reset(options=...)`` overrides keys for one episode.
-    """
-    return {
-        # scenario and people
-        "scenario": "lab",  # "lab" | "random" | "crossing" | "ros:<path to map yaml>"
-        "num_humans": 5,
-        "human_speed": (1.0, 1.3),  # preferred speed range, m/s
-        "human_radius": 0.25,
-        "human_behaviour": "mixed",  # "mixed" | "crossing" | "random" | "static"
-        "humans_react_to_robot": True,
-        "human_min_start_distance": 1.5,  # m from the robot's start
-        "crossing_variant": None,  # "crossing" scenario: 0..4, None = drawn
-        "social_force": None,  # dict of SocialForceParams overrides
-        # start / goal sampling
-        "safety_margin": 0.1,  # sampled start/goal free after inflation by robot_radius + this
-        "min_goal_distance": 3.0,  # m, straight-line (so also geodesic)
-        # sensor
-        "lidar_beams": 360,
-        "lidar_range": 8.0,
-        "lidar_min_range": 0.12,
-        "lidar_noise": 0.0,  # Gaussian range noise std, m
-        # robot and physics
-        "robot_radius": 0.2,
-        "v_max": 0.5,
-        "w_max": 1.0,
-        "a_max": 1.0,
-        "alpha_max": 3.0,
-        "dt": 0.1,
-        "substeps": 10,
-        # episode
-        "max_episode_seconds": 60.0,
-        "goal_tolerance": 0.25,
-        # reward
-        "reward_progress": 1.0,  # per metre of geodesic progress
-        "reward_success": 10.0,
-        "reward_collision": -10.0,
-        "reward_time": -0.1,  # per simulated second
-        "reward_intrusion": -0.2,  # per step at contact, linear to 0 at intrusion_distance
-        "intrusion_distance": 0.45,  # m, robot surface to person surface
-        "distance_field_cell": 0.05,  # m, cell of the geodesic distance field (coarsened map)
-        # rendering
-        "render_mode": None,
-        "render_size": 800,  # px, longest side of rgb_array frames
-    }
-
-
-@njit(cache=True)
-def _min_gap(pos, x, y, r_sum):
-    best = math.inf
-    for i in range(pos.shape[0]):
-        d = math.sqrt((pos[i, 0] - x) ** 2 + (pos[i, 1] - y) ** 2)
-        if d < best:
-            best = d
-    return best - r_sum
-
-
-def _is_num(v) -> bool:
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
-
-
-def _validate(cfg: dict) -> None:
-    """Raise ``ValueError`` naming the first bad config value."""
-
-    def num(key, lo=None, lo_open=False, allow_none=False):
-        v = cfg[key]
-        if v is None and allow_none:
-            return
-        if not _is_num(v) or not math.isfinite(float(v)):
-            raise ValueError(f"config {key!r} must be a finite number, got {v!r}")
-        if lo is not None and (float(v) < lo or (lo_open and float(v) == lo)):
-            raise ValueError(f"config {key!r} must be {'>' if lo_open else '>='} {lo}, got {v!r}")
-
-    def integer(key, lo):
-        v = cfg[key]
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
-            raise ValueError(f"config {key!r} must be an integer >= {lo}, got {v!r}")
-
-    integer("lidar_beams", 1)
-    integer("num_humans", 0)
-    integer("substeps", 1)
-    integer("render_size", 16)
-    for key in (
-        "lidar_range",
-        "robot_radius",
-        "v_max",
-        "w_max",
-        "a_max",
-        "alpha_max",
-        "dt",
-        "max_episode_seconds",
-        "goal_tolerance",
-        "human_radius",
-        "intrusion_distance",
-    ):
-        num(key, 0.0, lo_open=True)
-    for key in (
-        "lidar_min_range",
-        "lidar_noise",
-        "safety_margin",
-        "min_goal_distance",
-        "human_min_start_distance",
-        "distance_field_cell",
-    ):
-        num(key, 0.0)
-    for key in ("reward_progress", "reward_success", "reward_collision", "reward_time", "reward_intrusion"):
-        num(key)
-    if cfg["lidar_min_range"] >= cfg["lidar_range"]:
-        raise ValueError(
-            f"config 'lidar_min_range' ({cfg['lidar_min_range']}) must be below "
-            f"'lidar_range' ({cfg['lidar_range']})"
-        )
-    hs = cfg["human_speed"]
-    try:
-        lo, hi = (float(v) for v in hs)
-    except (TypeError, ValueError):
-        raise ValueError(f"config 'human_speed' must be a (low, high) pair of m/s, got {hs!r}") from None
-    if not (0 < lo <= hi < math.inf):
-        raise ValueError(f"config 'human_speed' must satisfy 0 < low <= high, got {hs!r}")
-    if cfg["human_behaviour"] not in (*_sc.BEHAVIOURS, "mixed"):
-        raise ValueError(
-            f"config 'human_behaviour' must be one of {(*_sc.BEHAVIOURS, 'mixed')}, "
-            f"got {cfg['human_behaviour']!r}"
-        )
-    cv = cfg["crossing_variant"]
-    if cv is not None and (
-        isinstance(cv, bool)
-        or not isinstance(cv, (int, np.integer))
-        or not 0 <= cv < len(_sc.CROSSING_VARIANTS)
-    ):
-        raise ValueError(f"config 'crossing_variant' must be None or an integer 0..4, got {cv!r}")
-    if not isinstance(cfg["humans_react_to_robot"], (bool, np.bool_)):
-        raise ValueError(
-            f"config 'humans_react_to_robot' must be a bool, got {cfg['humans_react_to_robot']!r}"
-        )
-    if cfg["social_force"] is not None and not isinstance(cfg["social_force"], dict):
-        from .humans import SocialForceParams
-
-        if not isinstance(cfg["social_force"], SocialForceParams):
-            raise ValueError(
-                f"config 'social_force' must be None, a dict or SocialForceParams, "
-                f"got {cfg['social_force']!r}"
-            )
-    name = cfg["scenario"]
-    if not isinstance(name, str) or not (name in _sc.SCENARIOS or name.startswith("ros:")):
-        raise ValueError(f"unknown scenario {name!r}; valid: {', '.join(_sc.scenario_names())}")
-    if name.startswith("ros:"):
-        if not name[4:].strip():
-            raise ValueError("scenario 'ros:' needs a map path: 'ros:/path/to/map.yaml'")
-        ros_map(name[4:].strip())  # readable? (cached)
-    rm = cfg["render_mode"]
-    if rm is not None and rm not in AStarLabEnv.metadata["render_modes"]:
-        raise ValueError(
-            f"render_mode must be None or one of {AStarLabEnv.metadata['render_modes']}, got {rm!r}"
-        )
 
 
 class AStarLabEnv(gym.Env):
@@ -301,20 +137,11 @@ class AStarLabEnv(gym.Env):
     * v0: Initial version.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+    metadata = {"render_modes": RENDER_MODES, "render_fps": 10}
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None, **kwargs):
         super().__init__()
-        base = default_config()
-        user = dict(config or {})
-        user.update(kwargs)
-        unknown = sorted(set(user) - set(base))
-        if unknown:
-            raise ValueError(f"unknown config key(s) {unknown}; valid keys: {sorted(base)}")
-        base.update(user)
-        if render_mode is not None:
-            base["render_mode"] = render_mode
-        _validate(base)
+        base = make_config(config, render_mode, kwargs)
         self._base_config = base
         self.config = dict(base)
         self.render_mode = base["render_mode"]
@@ -349,7 +176,8 @@ class AStarLabEnv(gym.Env):
         self._path_overlay = None
         self._renderer = None
         self._human_view = None
-        self._field = None
+        self._potential = None
+        self._reward = None
         self._ready = False
 
     # -------------------------------------------------------------- helpers
@@ -358,27 +186,7 @@ class AStarLabEnv(gym.Env):
         return default_config()
 
     def _episode_config(self, options: dict | None) -> tuple[dict, dict]:
-        cfg = dict(self._base_config)
-        extra: dict = {}
-        if options:
-            if not isinstance(options, dict):
-                raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
-            valid = sorted(set(cfg) | set(_RESET_ONLY_KEYS))
-            unknown = sorted(set(options) - set(valid))
-            if unknown:
-                raise ValueError(f"unknown reset option(s) {unknown}; valid keys: {valid}")
-            fixed = sorted(k for k in options if k in _SPACE_KEYS and options[k] != cfg[k])
-            if fixed:
-                raise ValueError(
-                    f"reset option(s) {fixed} define the spaces or the renderer; set them at make time"
-                )
-            for k, v in options.items():
-                if k in _RESET_ONLY_KEYS:
-                    extra[k] = v
-                else:
-                    cfg[k] = v
-            _validate(cfg)
-        return cfg, extra
+        return episode_config(self._base_config, options)
 
     def _get_world(self, grid, cfg):
         key = (
@@ -411,99 +219,6 @@ class AStarLabEnv(gym.Env):
             self._world_key = key
         return self.world
 
-    def _build_field(self, grid, goal, radius, cell):
-        """Geodesic distance field to ``goal`` on ``grid`` inflated by ``radius``, coarsened
-        so that a field cell is about ``cell`` metres (a coarse cell is free when any of its
-        cells is free; occupied and unreachable cells are ``inf``). Cached per (grid,
-        radius, cell, goal cell)."""
-        from astarlab.planners import OccupancyGrid, geodesic_distance
-
-        c = grid_cache(grid)
-        k = max(1, int(round(cell / grid.resolution))) if cell > 0 else 1
-        fine = inflated(grid, radius)
-        if k > 1:
-            ckey = ("field_grid", round(radius, 9), k)
-            cg = c.get(ckey)
-            if cg is None:
-                H, W = fine.shape
-                Hc, Wc = -(-H // k), -(-W // k)
-                pad = np.ones((Hc * k, Wc * k), dtype=bool)
-                pad[:H, :W] = fine.occupied
-                occ = pad.reshape(Hc, k, Wc, k).all(axis=(1, 3))
-                cg = c[ckey] = OccupancyGrid.from_array(occ, grid.resolution * k, grid.origin)
-        else:
-            cg = fine
-        gcell = tuple(int(v) for v in cg.world_to_cell(goal))
-        fkey = ("field", round(radius, 9), k, gcell)
-        hit = c.get(fkey)
-        if hit is not None:
-            return cg, hit
-        if not cg.in_bounds(gcell) or cg.occupied[gcell]:
-            raise ValueError(
-                f"goal {goal} is not reachable: its cell is blocked after inflation by {radius} m"
-            )
-        d = geodesic_distance(cg, gcell)
-        d.flags.writeable = False
-        cap = float(d[np.isfinite(d)].max()) + cg.resolution
-        # keep a handful of goals per grid (repeated evaluation goals, the crossing room)
-        old = [key for key in c if isinstance(key, tuple) and key[0] == "field"]
-        if len(old) >= 8:
-            for key in old[:4]:
-                del c[key]
-        c[fkey] = (d, cap)
-        return cg, (d, cap)
-
-    def _potential(self, x: float, y: float) -> float:
-        """Bilinear lookup of the distance field at ``(x, y)``; cells the robot's centre
-        cannot occupy (inflated walls, unreachable pockets) are skipped, and when all four
-        are such, the nearest reachable cell within 0.5 m gives its value plus the
-        distance to it (else the field's maximum: the potential is clipped)."""
-        ox, oy, inv, H1, W1, F = self._field_lookup
-        fx = (x - ox) * inv - 0.5
-        fy = (y - oy) * inv - 0.5
-        c0 = math.floor(fx)
-        r0 = math.floor(fy)
-        tx = fx - c0
-        ty = fy - r0
-        c1 = c0 + 1
-        r1 = r0 + 1
-        if c0 < 0:
-            c0 = c1 = 0
-        elif c1 > W1:
-            c0 = c1 = W1
-        if r0 < 0:
-            r0 = r1 = 0
-        elif r1 > H1:
-            r0 = r1 = H1
-        item = F.item
-        a = item(r0, c0)
-        b = item(r0, c1)
-        c = item(r1, c0)
-        d = item(r1, c1)
-        if a + b + c + d < math.inf:
-            return (1.0 - ty) * ((1.0 - tx) * a + tx * b) + ty * ((1.0 - tx) * c + tx * d)
-        wsum = vsum = 0.0
-        for v, wgt in ((a, (1 - tx) * (1 - ty)), (b, tx * (1 - ty)), (c, (1 - tx) * ty), (d, tx * ty)):
-            if v < math.inf:
-                wsum += wgt
-                vsum += wgt * v
-        if wsum > 1e-9:
-            return vsum / wsum
-        return self._far_potential(x, y)
-
-    def _far_potential(self, x: float, y: float) -> float:
-        ox, oy, inv, H1, W1, F = self._field_lookup
-        res = 1.0 / inv
-        n = max(1, int(math.ceil(0.5 * inv)))
-        r = min(max(int((y - oy) * inv), 0), H1)
-        c = min(max(int((x - ox) * inv), 0), W1)
-        r0, r1, c0, c1 = max(0, r - n), min(H1, r + n) + 1, max(0, c - n), min(W1, c + n) + 1
-        win = F[r0:r1, c0:c1]
-        yy = oy + (np.arange(r0, r1)[:, None] + 0.5) * res - y
-        xx = ox + (np.arange(c0, c1)[None, :] + 0.5) * res - x
-        best = float((win + np.hypot(xx, yy)).min())
-        return best if best < self._phi_cap else self._phi_cap
-
     # ------------------------------------------------------------------ API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -535,7 +250,7 @@ class AStarLabEnv(gym.Env):
             scenario.humans = specs
         grid = scenario.grid
         radius = float(cfg["robot_radius"])
-        cg, (field, cap) = self._build_field(grid, scenario.goal, radius, float(cfg["distance_field_cell"]))
+        cg, (field, cap) = geodesic_field(grid, scenario.goal, radius, float(cfg["distance_field_cell"]))
         scell = tuple(int(v) for v in cg.world_to_cell(scenario.start[:2]))
         if not field[scell] < math.inf:
             raise ValueError(
@@ -549,17 +264,8 @@ class AStarLabEnv(gym.Env):
         self.scenario = scenario
         self.static_map = grid
         self.goal = (float(scenario.goal[0]), float(scenario.goal[1]))
-        self._field = field
-        self._phi_cap = cap
-        self._field_grid = cg
-        self._field_lookup = (
-            float(cg.origin[0]),
-            float(cg.origin[1]),
-            1.0 / cg.resolution,
-            cg.height - 1,
-            cg.width - 1,
-            field,
-        )
+        self._potential = GeodesicPotential(cg, field, cap)
+        self._reward = Reward(cfg)
         self._dt = float(cfg["dt"])
         self._max_steps = max(1, int(math.ceil(float(cfg["max_episode_seconds"]) / self._dt - 1e-9)))
         self._range = float(cfg["lidar_range"])
@@ -567,12 +273,6 @@ class AStarLabEnv(gym.Env):
         self._inv_range = 1.0 / self._range
         self._noise = float(cfg["lidar_noise"])
         self._tol = float(cfg["goal_tolerance"])
-        self._w_prog = float(cfg["reward_progress"])
-        self._w_succ = float(cfg["reward_success"])
-        self._w_coll = float(cfg["reward_collision"])
-        self._r_time = float(cfg["reward_time"]) * self._dt
-        self._w_intr = float(cfg["reward_intrusion"])
-        self._d_intr = float(cfg["intrusion_distance"])
         self._has_humans = world.num_humans > 0
         self._r_sum = float(cfg["robot_radius"]) + world.human_radius
         self._dh = self._human_gap()
@@ -657,13 +357,7 @@ class AStarLabEnv(gym.Env):
         obs = self._observe()
         x, y, _ = world.robot_pose
         phi = self._potential(x, y)
-        progress = self._w_prog * (self._phi - phi)
-        self._phi = phi
-
         dh = self._dh = self._human_gap()
-        intrusion = 0.0
-        if dh < self._d_intr:
-            intrusion = self._w_intr * (1.0 - max(dh, 0.0) / self._d_intr)
         success = False
         terminated = True
         if world.collided_human:
@@ -677,16 +371,8 @@ class AStarLabEnv(gym.Env):
             terminated = False
             outcome = "timeout" if self._steps >= self._max_steps else "running"
         truncated = outcome == "timeout"
-        r_success = self._w_succ if success else 0.0
-        r_coll = self._w_coll if outcome.startswith("collision") else 0.0
-        terms = {
-            "progress": progress,
-            "success": r_success,
-            "collision": r_coll,
-            "time": self._r_time,
-            "intrusion": intrusion,
-        }
-        reward = progress + r_success + r_coll + self._r_time + intrusion
+        reward, terms = self._reward.step(self._phi, phi, dh, outcome)
+        self._phi = phi
         info = self._make_info(outcome, success, terms)
         self.last_info = info
         if self.render_mode == "human":
@@ -698,7 +384,7 @@ class AStarLabEnv(gym.Env):
         if not self._has_humans:
             return math.inf
         x, y, _ = self.world.robot_pose
-        return _min_gap(self.world.human_positions, x, y, self._r_sum)
+        return min_gap(self.world.human_positions, x, y, self._r_sum)
 
     # ------------------------------------------------------------ accessors
     def human_positions(self) -> np.ndarray:

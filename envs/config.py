@@ -1,0 +1,225 @@
+"""The configuration of ``AStarLab-v0``: its keys and defaults, their validation, per-episode overrides.
+
+* :func:`default_config` -- every key with its default (a fresh dict);
+* :func:`make_config` -- the construction-time config (defaults updated by the user's
+  ``config`` dict, make kwargs and ``render_mode``), validated;
+* :func:`episode_config` -- one episode's config from ``reset(options=...)``: config keys
+  override the base (except the space-defining :data:`SPACE_KEYS`), :data:`RESET_ONLY_KEYS`
+  (``start``, ``goal``, ``humans``) are returned apart;
+* :func:`validate_config` -- raises ``ValueError`` naming the first bad value.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import scenarios as _sc
+from .maps import ros_map
+
+__all__ = [
+    "RENDER_MODES",
+    "RESET_ONLY_KEYS",
+    "SPACE_KEYS",
+    "default_config",
+    "episode_config",
+    "make_config",
+    "validate_config",
+]
+
+#: ``AStarLabEnv.metadata["render_modes"]`` (the same list object).
+RENDER_MODES = ["human", "rgb_array"]
+#: Keys that shape the observation / action spaces: fixed at construction.
+SPACE_KEYS = ("lidar_beams", "v_max", "w_max", "render_mode", "render_size")
+#: ``reset(options=...)`` keys that are not config keys.
+RESET_ONLY_KEYS = ("start", "goal", "humans")
+
+
+def default_config() -> dict:
+    """The env's configuration keys and defaults (a fresh dict).
+
+    Make kwargs (``gym.make("AStarLab-v0", **kwargs)`` or ``AStarLabEnv(config, **kwargs)``)
+    update it; ``reset(options=...)`` overrides keys for one episode.
+    """
+    return {
+        # scenario and people
+        "scenario": "lab",  # "lab" | "random" | "crossing" | "ros:<path to map yaml>"
+        "num_humans": 5,
+        "human_speed": (1.0, 1.3),  # preferred speed range, m/s
+        "human_radius": 0.25,
+        "human_behaviour": "mixed",  # "mixed" | "crossing" | "random" | "static"
+        "humans_react_to_robot": True,
+        "human_min_start_distance": 1.5,  # m from the robot's start
+        "crossing_variant": None,  # "crossing" scenario: 0..4, None = drawn
+        "social_force": None,  # dict of SocialForceParams overrides
+        # start / goal sampling
+        "safety_margin": 0.1,  # sampled start/goal free after inflation by robot_radius + this
+        "min_goal_distance": 3.0,  # m, straight-line (so also geodesic)
+        # sensor
+        "lidar_beams": 360,
+        "lidar_range": 8.0,
+        "lidar_min_range": 0.12,
+        "lidar_noise": 0.0,  # Gaussian range noise std, m
+        # robot and physics
+        "robot_radius": 0.2,
+        "v_max": 0.5,
+        "w_max": 1.0,
+        "a_max": 1.0,
+        "alpha_max": 3.0,
+        "dt": 0.1,
+        "substeps": 10,
+        # episode
+        "max_episode_seconds": 60.0,
+        "goal_tolerance": 0.25,
+        # reward
+        "reward_progress": 1.0,  # per metre of geodesic progress
+        "reward_success": 10.0,
+        "reward_collision": -10.0,
+        "reward_time": -0.1,  # per simulated second
+        "reward_intrusion": -0.2,  # per step at contact, linear to 0 at intrusion_distance
+        "intrusion_distance": 0.45,  # m, robot surface to person surface
+        "distance_field_cell": 0.05,  # m, cell of the geodesic distance field (coarsened map)
+        # rendering
+        "render_mode": None,
+        "render_size": 800,  # px, longest side of rgb_array frames
+    }
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+
+
+def validate_config(cfg: dict) -> None:
+    """Raise ``ValueError`` naming the first bad config value."""
+
+    def num(key, lo=None, lo_open=False, allow_none=False):
+        v = cfg[key]
+        if v is None and allow_none:
+            return
+        if not _is_num(v) or not math.isfinite(float(v)):
+            raise ValueError(f"config {key!r} must be a finite number, got {v!r}")
+        if lo is not None and (float(v) < lo or (lo_open and float(v) == lo)):
+            raise ValueError(f"config {key!r} must be {'>' if lo_open else '>='} {lo}, got {v!r}")
+
+    def integer(key, lo):
+        v = cfg[key]
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+            raise ValueError(f"config {key!r} must be an integer >= {lo}, got {v!r}")
+
+    integer("lidar_beams", 1)
+    integer("num_humans", 0)
+    integer("substeps", 1)
+    integer("render_size", 16)
+    for key in (
+        "lidar_range",
+        "robot_radius",
+        "v_max",
+        "w_max",
+        "a_max",
+        "alpha_max",
+        "dt",
+        "max_episode_seconds",
+        "goal_tolerance",
+        "human_radius",
+        "intrusion_distance",
+    ):
+        num(key, 0.0, lo_open=True)
+    for key in (
+        "lidar_min_range",
+        "lidar_noise",
+        "safety_margin",
+        "min_goal_distance",
+        "human_min_start_distance",
+        "distance_field_cell",
+    ):
+        num(key, 0.0)
+    for key in ("reward_progress", "reward_success", "reward_collision", "reward_time", "reward_intrusion"):
+        num(key)
+    if cfg["lidar_min_range"] >= cfg["lidar_range"]:
+        raise ValueError(
+            f"config 'lidar_min_range' ({cfg['lidar_min_range']}) must be below "
+            f"'lidar_range' ({cfg['lidar_range']})"
+        )
+    hs = cfg["human_speed"]
+    try:
+        lo, hi = (float(v) for v in hs)
+    except (TypeError, ValueError):
+        raise ValueError(f"config 'human_speed' must be a (low, high) pair of m/s, got {hs!r}") from None
+    if not (0 < lo <= hi < math.inf):
+        raise ValueError(f"config 'human_speed' must satisfy 0 < low <= high, got {hs!r}")
+    if cfg["human_behaviour"] not in (*_sc.BEHAVIOURS, "mixed"):
+        raise ValueError(
+            f"config 'human_behaviour' must be one of {(*_sc.BEHAVIOURS, 'mixed')}, "
+            f"got {cfg['human_behaviour']!r}"
+        )
+    cv = cfg["crossing_variant"]
+    if cv is not None and (
+        isinstance(cv, bool)
+        or not isinstance(cv, (int, np.integer))
+        or not 0 <= cv < len(_sc.CROSSING_VARIANTS)
+    ):
+        raise ValueError(f"config 'crossing_variant' must be None or an integer 0..4, got {cv!r}")
+    if not isinstance(cfg["humans_react_to_robot"], (bool, np.bool_)):
+        raise ValueError(
+            f"config 'humans_react_to_robot' must be a bool, got {cfg['humans_react_to_robot']!r}"
+        )
+    if cfg["social_force"] is not None and not isinstance(cfg["social_force"], dict):
+        from .humans import SocialForceParams
+
+        if not isinstance(cfg["social_force"], SocialForceParams):
+            raise ValueError(
+                f"config 'social_force' must be None, a dict or SocialForceParams, "
+                f"got {cfg['social_force']!r}"
+            )
+    name = cfg["scenario"]
+    if not isinstance(name, str) or not (name in _sc.SCENARIOS or name.startswith("ros:")):
+        raise ValueError(f"unknown scenario {name!r}; valid: {', '.join(_sc.scenario_names())}")
+    if name.startswith("ros:"):
+        if not name[4:].strip():
+            raise ValueError("scenario 'ros:' needs a map path: 'ros:/path/to/map.yaml'")
+        ros_map(name[4:].strip())  # readable? (cached)
+    rm = cfg["render_mode"]
+    if rm is not None and rm not in RENDER_MODES:
+        raise ValueError(f"render_mode must be None or one of {RENDER_MODES}, got {rm!r}")
+
+
+def make_config(config: dict | None, render_mode: str | None, kwargs: dict) -> dict:
+    """Defaults updated by ``config`` then ``kwargs`` (then ``render_mode`` when given), validated."""
+    base = default_config()
+    user = dict(config or {})
+    user.update(kwargs)
+    unknown = sorted(set(user) - set(base))
+    if unknown:
+        raise ValueError(f"unknown config key(s) {unknown}; valid keys: {sorted(base)}")
+    base.update(user)
+    if render_mode is not None:
+        base["render_mode"] = render_mode
+    validate_config(base)
+    return base
+
+
+def episode_config(base: dict, options: dict | None) -> tuple[dict, dict]:
+    """``(config, extra)`` of one episode: ``base`` overridden by the config keys of
+    ``options`` (validated), and the :data:`RESET_ONLY_KEYS` of ``options``."""
+    cfg = dict(base)
+    extra: dict = {}
+    if options:
+        if not isinstance(options, dict):
+            raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
+        valid = sorted(set(cfg) | set(RESET_ONLY_KEYS))
+        unknown = sorted(set(options) - set(valid))
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; valid keys: {valid}")
+        fixed = sorted(k for k in options if k in SPACE_KEYS and options[k] != cfg[k])
+        if fixed:
+            raise ValueError(
+                f"reset option(s) {fixed} define the spaces or the renderer; set them at make time"
+            )
+        for k, v in options.items():
+            if k in RESET_ONLY_KEYS:
+                extra[k] = v
+            else:
+                cfg[k] = v
+        validate_config(cfg)
+    return cfg, extra

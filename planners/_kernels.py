@@ -56,7 +56,7 @@ STATUS_HEAP_FULL = -1
 
 # ---------------------------------------------------------------- binary heaps
 @njit(inline="always")
-def _push(hk, hn, size, key, node):
+def heap_push(hk, hn, size, key, node):
     """Insert ``(key, node)`` into the min-heap ``hk``/``hn``. Returns the new size."""
     i = size
     while i > 0:
@@ -73,7 +73,7 @@ def _push(hk, hn, size, key, node):
 
 
 @njit(inline="always")
-def _pop(hk, hn, size):
+def heap_pop(hk, hn, size):
     """Remove the root (read ``hn[0]`` first). Returns the new size."""
     size -= 1
     if size <= 0:
@@ -311,7 +311,7 @@ def _relax(nb, nr, nc, ng, cur, g, sp, opk, clk, gr, gc, hmode, weight, fscale, 
     if t > tmask:
         t = tmask
     key = (np.int64(f * fscale + 0.5) << tb) | (tmask - t)
-    return _push(hk, hn, size, key, nb)
+    return heap_push(hk, hn, size, key, nb)
 
 
 @njit(cache=True)
@@ -461,7 +461,7 @@ def _astar_search(bucketed, occ, H, W, start, goal, hmode, weight, corner_cut, g
             size -= 1
         else:
             cur = np.int64(hn[0])
-            size = _pop(hk, hn, size)
+            size = heap_pop(hk, hn, size)
         v = sp[cur]
         if (v & HIGH) == clk:
             continue  # a stale duplicate (lazy deletion)
@@ -794,7 +794,7 @@ def jps_kernel(occ, rb, cb, H, W, start, goal, hmode, weight, g, sp, gen, hk, hn
     status = STATUS_NOT_FOUND
     while size > 0:
         cur = np.int64(hn[0])
-        size = _pop(hk, hn, size)
+        size = heap_pop(hk, hn, size)
         v = sp[cur]
         if (v & HIGH) == clk:
             continue
@@ -977,10 +977,10 @@ def dijkstra_kernel(occ, H, W, goal, corner_cut):
     hk = np.empty(cap, np.float64)
     hn = np.empty(cap, np.int32)
     dist[goal] = 0.0
-    size = _push(hk, hn, 0, 0.0, goal)
+    size = heap_push(hk, hn, 0, 0.0, goal)
     while size > 0:
         cur = np.int64(hn[0])
-        size = _pop(hk, hn, size)
+        size = heap_pop(hk, hn, size)
         if done[cur]:
             continue
         done[cur] = 1
@@ -1031,7 +1031,7 @@ def dijkstra_kernel(occ, H, W, goal, corner_cut):
             nd = d + mc
             if nd < dist[nb]:
                 dist[nb] = nd
-                size = _push(hk, hn, size, nd, nb)
+                size = heap_push(hk, hn, size, nd, nb)
     return dist
 
 

@@ -23,8 +23,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ._kernels import _pop as _hpop  # the binary heap of the grid searches (float keys here)
-from ._kernels import _push as _hpush
+from ._kernels import heap_pop as _hpop  # the binary heap of the grid searches (float keys here)
+from ._kernels import heap_push as _hpush
 
 STATUS_NOT_FOUND = 0
 STATUS_FOUND = 1

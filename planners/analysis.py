@@ -15,13 +15,12 @@ Both are compiled (numba, ``cache=True``) and run in time linear in the grid siz
 from __future__ import annotations
 
 import math
-import operator
 
 import numba as nb
 import numpy as np
 
 from .grid import OccupancyGrid
-from .search import geodesic_distance
+from .search import check_cell, check_grid, geodesic_distance
 
 __all__ = ["four_connected_path", "inflection_range"]
 
@@ -31,22 +30,10 @@ _BIG = 1 << 40
 
 
 def _cells(grid: OccupancyGrid, start, goal) -> tuple[tuple[int, int], tuple[int, int], np.ndarray]:
-    """Validated ``(row, col)`` start and goal, and the flat uint8 occupancy."""
-    if not isinstance(grid, OccupancyGrid):
-        raise TypeError(f"grid must be an OccupancyGrid, got {type(grid).__name__}")
-    out = []
-    for name, cell in (("start", start), ("goal", goal)):
-        try:
-            r, c = (operator.index(v) for v in cell)
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} must be a (row, col) pair of integers, got {cell!r}") from None
-        if not grid.in_bounds((r, c)):
-            raise ValueError(f"{name} cell ({r}, {c}) is outside the grid of shape {grid.shape}")
-        if grid.occupied[r, c]:
-            raise ValueError(f"{name} cell ({r}, {c}) is occupied")
-        out.append((int(r), int(c)))
-    occ = np.ascontiguousarray(grid.occupied, dtype=bool).reshape(-1).view(np.uint8)
-    return out[0], out[1], occ
+    """Validated ``(row, col)`` start and goal (as the planners check them), and the flat uint8 occupancy."""
+    check_grid(grid)
+    s, g = check_cell(grid, start, "start"), check_cell(grid, goal, "goal")
+    return s, g, np.ascontiguousarray(grid.occupied, dtype=bool).reshape(-1).view(np.uint8)
 
 
 @nb.njit(cache=True)

@@ -63,7 +63,7 @@ from scipy import ndimage
 
 from . import _kernels_anyangle as KA
 from .grid import OccupancyGrid
-from .search import PlanResult, _cell, _check_grid, planning_cells
+from .search import PlanResult, check_cell, check_grid, planning_cells
 
 __all__ = ["AnyAngleResult", "any_angle_shortest_path", "any_angle_shortest_path_world"]
 
@@ -131,9 +131,9 @@ def _result(found, grid, vertices, length, expansions, checks, corners) -> AnyAn
 def _solve(grid: OccupancyGrid, start, goal, components: bool = True) -> AnyAngleResult:
     """:func:`any_angle_shortest_path`. ``components=False`` (for tests) skips the connected
     component test and keeps every convex corner, so the search alone decides."""
-    _check_grid(grid)
-    sr, sc = _cell(grid, start, "start")
-    gr, gc = _cell(grid, goal, "goal")
+    check_grid(grid)
+    sr, sc = check_cell(grid, start, "start")
+    gr, gc = check_cell(grid, goal, "goal")
     if (sr, sc) == (gr, gc):
         return _result(True, grid, np.array([[sr + 0.5, sc + 0.5]]), 0.0, 1, 0, 0)
     occ = np.ascontiguousarray(grid.occupied, dtype=bool)

@@ -194,7 +194,8 @@ def _workspace(n: int) -> _Workspace:
 
 
 # --------------------------------------------------------------- validation
-def _check_grid(grid) -> None:
+def check_grid(grid) -> None:
+    """``TypeError`` unless ``grid`` is an :class:`OccupancyGrid` (shared by the planners' entry points)."""
     if not isinstance(grid, OccupancyGrid):
         raise TypeError(f"grid must be an OccupancyGrid, got {type(grid).__name__}")
 
@@ -206,7 +207,7 @@ def _flat_occ(grid: OccupancyGrid) -> np.ndarray:
     return occ.reshape(-1).view(np.uint8)
 
 
-def _cell(grid: OccupancyGrid, cell, name: str, *, need_free: bool = True) -> tuple[int, int]:
+def check_cell(grid: OccupancyGrid, cell, name: str, *, need_free: bool = True) -> tuple[int, int]:
     """Validate a ``(row, col)`` cell; ``ValueError`` names ``name`` and the fault."""
     try:
         r, c = cell
@@ -291,9 +292,9 @@ def astar(grid: OccupancyGrid, start, goal, *, heuristic: str = "euclidean", wei
         ValueError: start/goal not a pair of integers, outside the grid, or occupied
             (the message says which); unknown heuristic; bad weight.
     """
-    _check_grid(grid)
-    sr, sc = _cell(grid, start, "start")
-    gr, gc = _cell(grid, goal, "goal")
+    check_grid(grid)
+    sr, sc = check_cell(grid, start, "start")
+    gr, gc = check_cell(grid, goal, "goal")
     try:
         hmode = HEURISTICS[heuristic]
     except (KeyError, TypeError):
@@ -358,10 +359,10 @@ def line_of_sight(grid: OccupancyGrid, a, b, *, mode: str = "corner_safe") -> bo
         ValueError: ``a``/``b`` not integer pairs or outside the grid (naming which), or
             an unknown ``mode``.
     """
-    _check_grid(grid)
+    check_grid(grid)
     m = _los_mode(mode)
-    r0, c0 = _cell(grid, a, "a", need_free=False)
-    r1, c1 = _cell(grid, b, "b", need_free=False)
+    r0, c0 = check_cell(grid, a, "a", need_free=False)
+    r1, c1 = check_cell(grid, b, "b", need_free=False)
     return bool(K.los(_flat_occ(grid), grid.occupied.shape[1], r0, c0, r1, c1, m))
 
 
@@ -416,7 +417,7 @@ def loop_optimize(grid: OccupancyGrid, cells, *, max_iterations: int = 10,
         ValueError: malformed/empty ``cells``, a cell outside the grid, ``max_iterations``
             < 1, or an unknown ``los_mode``.
     """
-    _check_grid(grid)
+    check_grid(grid)
     try:
         iters = operator.index(max_iterations)
     except TypeError:
@@ -449,9 +450,9 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
     corner-safe check and ``weight <= 1`` the length never exceeds the optimal 8-connected
     length. Errors and the no-path result are as for :func:`astar`.
     """
-    _check_grid(grid)
-    sr, sc = _cell(grid, start, "start")
-    gr, gc = _cell(grid, goal, "goal")
+    check_grid(grid)
+    sr, sc = check_cell(grid, start, "start")
+    gr, gc = check_cell(grid, goal, "goal")
     w = _weight(weight)
     m = _los_mode(los_mode)
     h, wd = grid.occupied.shape
@@ -543,7 +544,7 @@ def plan_world(grid: OccupancyGrid, start_xy, goal_xy, method: str = "improved",
             of :func:`plan`.
     """
     if method not in _METHOD_KW:
-        _check_grid(grid)
+        check_grid(grid)
         raise ValueError(f"unknown method {method!r}; valid: {', '.join(METHODS)}")
     inflated, start, goal = planning_cells(grid, start_xy, goal_xy, robot_radius)
     return plan(inflated, start, goal, method=method, **kwargs)
@@ -561,7 +562,7 @@ def planning_cells(grid: OccupancyGrid, start_xy, goal_xy, robot_radius: float =
             occupied cell, or lies within ``robot_radius`` of an obstacle (the message says
             which point and why); a negative or non-finite ``robot_radius``.
     """
-    _check_grid(grid)
+    check_grid(grid)
     try:
         radius = float(robot_radius)
     except (TypeError, ValueError):
@@ -640,8 +641,8 @@ def geodesic_distance(grid: OccupancyGrid, goal_cell, *, corner_cutting: bool = 
     Raises:
         ValueError: ``goal_cell`` not an integer pair, outside the grid or occupied.
     """
-    _check_grid(grid)
-    gr, gc = _cell(grid, goal_cell, "goal")
+    check_grid(grid)
+    gr, gc = check_cell(grid, goal_cell, "goal")
     h, w = grid.occupied.shape
     dist = K.dijkstra_kernel(_flat_occ(grid), h, w, gr * w + gc, bool(corner_cutting)).reshape(h, w)
     if grid.resolution != 1.0:

@@ -176,7 +176,8 @@ def test_out_false_writes_nothing(tmp_path, monkeypatch):
 
 # ---------------------------------------------------------------------------------- paper suite
 def test_paper_suite_reduced_mode_writes_all_three_tables(tmp_path):
-    res = _cli("--suite", "paper", "--paper-quick", "--out", str(tmp_path), "--no-progress", "--workers", "2")
+    res = _cli("--suite", "paper", "--paper-quick", "--out", str(tmp_path), "--no-progress", "--workers", "2",
+               timeout=1200)  # a cold numba cache compiles in each worker; a loaded CI machine is slow
     assert res.returncode == 0, res.stderr
     md = (tmp_path / "TABLES.md").read_text()
     for title in ("## Goals", "## Table 1", "## Table 2", "## Table 3", "Safety margin sweep",

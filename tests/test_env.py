@@ -452,6 +452,41 @@ def test_unreadable_ros_map(tmp_path):
         AStarLabEnv(scenario=f"ros:{bad}")
 
 
+def test_ros_map_cache_is_keyed_by_resolved_path_and_mtime(tmp_path):
+    import shutil
+
+    from astarlab.envs import maps
+
+    for name in ("lab.yaml", "lab.pgm"):
+        shutil.copy(ROOT / "envs" / "maps" / name, tmp_path / name)
+    yaml = tmp_path / "lab.yaml"
+    g1 = maps.ros_map(str(yaml))
+    assert maps.ros_map(str(tmp_path / "." / "lab.yaml")) is g1  # same resolved path
+    assert g1 == maps.lab_map() and not g1.occupied.flags.writeable
+    st = yaml.stat()
+    os.utime(yaml, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
+    g2 = maps.ros_map(str(yaml))
+    assert g2 is not g1 and g2 == g1  # a new mtime is a new entry
+
+
+def test_split_modules_back_the_old_names():
+    """env.py's config / reward and scenarios' maps moved to their own modules (issue 12);
+    the old public names are the same objects and no env module reaches into another's
+    underscored names."""
+    from astarlab import envs as E
+    from astarlab.envs import config, maps
+    from astarlab.envs import env as env_mod
+
+    assert E.default_config is config.default_config is env_mod.default_config
+    assert AStarLabEnv.metadata["render_modes"] is config.RENDER_MODES
+    for name in ("lab_map", "crossing_map", "inflated", "random_map"):
+        assert getattr(S, name) is getattr(maps, name)
+    srcs = [*sorted((ROOT / "envs").glob("*.py")), ROOT / "envs" / "maps" / "__init__.py"]
+    for src in srcs:
+        text = src.read_text()
+        assert not re.search(r"\b_sc\._|scenarios\._[a-z]|from \.\w* import \(?\s*_[a-z]", text), src.name
+
+
 @pytest.mark.parametrize(
     "options, match",
     [

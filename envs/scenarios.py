@@ -75,7 +75,7 @@ __all__ = [
 BEHAVIOURS = ("crossing", "random", "static")
 
 #: Config keys read by the scenario generators, with their defaults (the env's
-#: :func:`~astarlab.envs.env.default_config` holds the same values).
+#: :func:`~astarlab.envs.config.default_config` holds the same values).
 SCENARIO_DEFAULTS: dict = {
     "robot_radius": 0.2,
     "safety_margin": 0.1,

@@ -69,6 +69,11 @@ Determinism and pickling
     robot touches nothing (always the case in a running env episode, where contact ends
     it); pickled *during* a contact it continues within ~1e-11 m, because pymunk cannot
     save the solver's internal bias velocity.
+
+pymunk
+    Public pymunk API only, except the direct velocity and angle calls of
+    :mod:`astarlab.envs.physics` (the one module that touches pymunk's private cffi
+    layer; it checks the installed pymunk version at import).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ env's config; only the keys in :data:`SCENARIO_DEFAULTS` are read), so the same 
 gives the same episode. :func:`make_scenario` is the one entry point:
 
 * ``"lab"`` -- the paper's 10 m x 7 m laboratory (``envs/maps/lab.yaml``, written by
-  :mod:`astarlab.envs.maps.make_lab`). Random start and goal, both free after inflating
+  ``scripts/make_lab.py``). Random start and goal, both free after inflating
   the map by ``robot_radius + safety_margin`` and in the same connected component, at
   least ``min_goal_distance`` apart (straight-line, hence also along the shortest path).
 * ``"random"`` -- a procedural floor: a corridor with rooms on both sides, doors, and

@@ -17,12 +17,24 @@ import pytest
 from scipy import ndimage
 
 from astarlab.envs import scenarios as S
-from astarlab.envs.maps import make_lab
 from astarlab.planners import OccupancyGrid, astar, geodesic_distance, line_of_sight, path_metrics, plan
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 MAPS = ROOT / "envs" / "maps"
+
+
+def _load_make_lab():
+    """``scripts/make_lab.py`` (the generator lives outside the library) as a module."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_lab", ROOT / "scripts" / "make_lab.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+make_lab = _load_make_lab()
 ROS_MAPS = ["tb3_sandbox.yaml", "warehouse.yaml", "depot.yaml"]
 
 
@@ -79,9 +91,9 @@ def test_lab_files_regenerate_byte_identically(tmp_path):
         assert (tmp_path / name).read_bytes() == (MAPS / name).read_bytes(), name
 
 
-def test_make_lab_module_cli(tmp_path):
+def test_make_lab_script_cli(tmp_path):
     out = subprocess.run(
-        [sys.executable, "-m", "astarlab.envs.maps.make_lab", "--out", str(tmp_path)],
+        [sys.executable, str(ROOT / "scripts" / "make_lab.py"), "--out", str(tmp_path)],
         capture_output=True,
         text=True,
         timeout=120,

@@ -4,7 +4,7 @@ The grids returned here are shared and read-only (``occupied`` is not writeable)
 env, the renderer and the scenario generators all load maps through this module.
 
 * :func:`lab_map` -- the paper's 10 m x 7 m lab (``lab.yaml`` beside this file, written
-  by :mod:`astarlab.envs.maps.make_lab`), loaded once.
+  by ``scripts/make_lab.py``), loaded once.
 * :func:`crossing_map` -- the 10 m x 6 m room of the ``"crossing"`` scenario, built once.
 * :func:`random_map` -- a procedural floor (corridor, rooms, doors, clutter) of the
   ``"random"`` scenario, from a seeded generator.

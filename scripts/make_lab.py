@@ -8,9 +8,10 @@ are divided by 0.1 m walls with 0.75-0.9 m doors, and furnished with desks,
 benches, shelves and pillars. The layout is a fixed list of rectangles and discs in
 metres, rasterised by cell centre -- no randomness, so
 
-    python -m astarlab.envs.maps.make_lab
+    python scripts/make_lab.py            # from the repo root
 
-rewrites ``lab.yaml`` and ``lab.pgm`` next to this file byte-identically.
+rewrites ``envs/maps/lab.yaml`` and ``envs/maps/lab.pgm`` byte-identically. (A script, not part of
+the installed library: the library only reads the shipped map.)
 
 The paper's Table 2 start/goal pairs (:data:`TABLE2_PAIRS`) lie in free space after
 inflation by 0.2 m (robot radius) and by 0.3 m (radius + 0.1 m safety margin), each
@@ -26,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from astarlab.envs.scenarios import TABLE2_PAIRS  # the paper's Table 2 pairs, metres
+
+MAPS_DIR = Path(__file__).resolve().parents[1] / "envs" / "maps"  # where the shipped lab.yaml lives
 
 __all__ = ["LAB_ORIGIN", "LAB_RESOLUTION", "LAB_SHAPE", "TABLE2_PAIRS", "build_lab_grid", "main", "write_lab"]
 
@@ -127,7 +130,7 @@ def build_lab_grid():
 
 def write_lab(folder=None) -> Path:
     """Write ``lab.yaml`` + ``lab.pgm`` into ``folder`` (default: this file's folder)."""
-    folder = Path(__file__).resolve().parent if folder is None else Path(folder)
+    folder = MAPS_DIR if folder is None else Path(folder)
     return build_lab_grid().to_ros_yaml(folder / "lab.yaml")
 
 

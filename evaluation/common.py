@@ -1,0 +1,43 @@
+"""Names shared by the whole harness: agents, scenarios, suites, outcomes, the per-episode columns,
+:class:`EvaluationError` and two value helpers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+DEFAULT_AGENTS = ("improved_astar", "astar", "theta_star", "apf", "ppo")
+SCENARIOS = ("lab", "random", "crossing")
+SUITES = ("quick", "paper", "crowd")
+OUTCOMES = ("success", "collision_obstacle", "collision_human", "timeout")
+
+EPISODE_COLUMNS = (
+    "agent", "episode", "seed", "scenario", "outcome", "success", "steps", "sim_time_s", "time_to_goal_s",
+    "path_length_m", "turns", "turning_deg", "min_obstacle_dist_m", "min_person_dist_m",
+    "time_near_person_s", "optimal_length_m", "spl", "replans", "planning_time_s", "act_time_s",
+    "step_wall_ms", "episode_wall_s", "start_x", "start_y", "start_theta", "goal_x", "goal_y", "humans",
+    "error",
+)  # fmt: skip
+TIMING_COLUMNS = ("planning_time_s", "act_time_s", "step_wall_ms", "episode_wall_s")
+
+
+class EvaluationError(ValueError):
+    """Bad input to the harness (unknown agent or scenario, unreadable map, bad count, unwritable output)."""
+
+
+def nan_float(v) -> float:
+    """``v`` as a float, ``None`` as NaN."""
+    return math.nan if v is None else float(v)
+
+
+def finite_or_none(v):
+    """``v`` with NaN and inf as ``None`` and numpy scalars as Python ones (for CSV and JSON)."""
+    if isinstance(v, (float, np.floating)) and not math.isfinite(float(v)):
+        return None
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    return v
+

@@ -82,7 +82,9 @@ decays after ``decay_time`` seconds. Then:
   global plan every ``wait_global_period``, preceded by a connected-components check of the
   grid (a failing search would explore the whole free space); it gives up only when the
   episode ends.
-* *collision monitor* (Nav2 collision_monitor's "approach" model) -- the commanded arc is
+* *collision monitor* (Nav2 collision_monitor's "approach" model, kept apart from the agent
+  in :mod:`astarlab.agents.collision_monitor` as Nav2 keeps it apart from its controllers;
+  :class:`~astarlab.agents.collision_monitor.CollisionMonitor`) -- the commanded arc is
   simulated for ``time_before_collision`` (1.2 s); if the robot would come within
   ``collision_margin`` of an unexplained hit sooner, the command is scaled (same arc) so
   that the collision is ``time_before_collision`` away. If driving ``stop_dist`` straight on
@@ -93,6 +95,14 @@ decays after ``decay_time`` seconds. Then:
 * *off path* / *no progress* -- farther than ``max_path_deviation`` from the path (after a
   back-off), or no progress for ``stuck_time``: replan (same acceptance rule).
 
+**Control cycle.** Each step the agent updates the costmap and decides its mode
+(``PlannerAgent._decide``): ``no_path`` (waiting for a first plan: hold), ``follow`` (path clear
+ahead, or clear within ``block_stop_dist`` after a replan around a blockage), ``pass`` (blocked, the
+footprint's way clear: at most ``pass_speed``) or ``hold`` (a hit in the footprint's way: turn in
+place towards the carrot); the replans above are made in that step. The mode's command then goes
+through the collision monitor (which may slow, stop or back off) and the arc-keeping above. Routes
+are made by :class:`~astarlab.agents.route_planning.RoutePlanning`.
+
 The agent only reads the static map, ``info["pose"]``, ``info["goal"]``, ``info["time"]``
 (simulation seconds), ``obs["lidar"]`` and ``obs["velocity"]``. ``planning_time`` sums the
 ``time.perf_counter`` seconds spent inside :func:`~astarlab.planners.plan`.
@@ -101,15 +111,16 @@ The agent only reads the static map, ``info["pose"]``, ``info["goal"]``, ``info[
 from __future__ import annotations
 
 import math
-import time
 from typing import Any, ClassVar
 
 import numpy as np
 
-from ..planners.grid import OccupancyGrid
 from .base import Agent
-from .controller import RegulatedPurePursuit, RPPParams, chord_clearance, field_at, point_at
-from .costmap import DynamicCostmap, nearest_free
+from .collision_monitor import DEFAULTS as MONITOR_DEFAULTS
+from .collision_monitor import CollisionMonitor
+from .controller import RegulatedPurePursuit, RPPParams, point_at
+from .costmap import DynamicCostmap
+from .route_planning import RoutePlanning
 from .stop_and_turn import StopAndTurn
 
 __all__ = ["PlannerAgent"]
@@ -118,11 +129,17 @@ METHODS = ("improved", "astar", "theta_star")
 TRACKERS = ("pure_pursuit", "stop_and_turn")
 _AGENT_NAMES = {"improved": "improved_astar", "astar": "astar", "theta_star": "theta_star"}
 
+# The modes of a control cycle (PlannerAgent._decide), each with its command (PlannerAgent._COMMANDS).
+NO_PATH = "no_path"  # no path at all: hold (turn towards the carrot), a global plan now and then
+FOLLOW = "follow"  # track the path
+PASS = "pass"  # path blocked ahead, the footprint's way clear: track at <= pass_speed
+HOLD = "hold"  # a hit in the footprint's way: hold, turning in place towards the carrot
+
 _RPP_DEFAULTS = {name: getattr(RPPParams(), name) for name in RPPParams.names()}
 del _RPP_DEFAULTS["arc_clearance"]  # default depends on the robot radius and margin (see PARAMS)
 
 
-class PlannerAgent(Agent):
+class PlannerAgent(RoutePlanning, Agent):
     """Grid planner + regulated pure pursuit + dynamic-layer replanning (see the module docstring)."""
 
     name = "planner"
@@ -164,15 +181,8 @@ class PlannerAgent(Agent):
         "window_margin": 1.5,
         "max_path_deviation": 0.75,
         "stuck_time": 3.0,
-        # collision monitor
-        "time_before_collision": 1.2,
-        "collision_margin": 0.02,
-        "stop_dist": 0.05,
-        "lateral_margin": 0.05,
-        "hard_stop_dist": 0.02,
-        "backoff_trigger_dist": 0.05,
-        "backoff_clear_dist": 0.3,
-        "backoff_speed": 0.1,
+        # collision monitor (astarlab.agents.collision_monitor)
+        **MONITOR_DEFAULTS,
         "seed": None,
     }
 
@@ -202,6 +212,7 @@ class PlannerAgent(Agent):
         self._costmap: DynamicCostmap | None = None
         self._map_ref = None
         self.controller: RegulatedPurePursuit | StopAndTurn | None = None
+        self.monitor: CollisionMonitor | None = None
         self.failed_replans = 0
         self.waiting = False
 
@@ -253,8 +264,11 @@ class PlannerAgent(Agent):
         if isinstance(self.controller, StopAndTurn):  # the robot's limits may change per episode
             cfg = self.unwrapped.config
             self.controller.set_limits(float(cfg.get("a_max", 1.0)), float(cfg.get("alpha_max", math.inf)))
-        self._cos = np.cos(self.lidar_angles)
-        self._sin = np.sin(self.lidar_angles)
+        p = self.params
+        self.monitor = CollisionMonitor(self.robot_radius, self.dt, self.lidar_angles, self.lidar_range,
+                                        **{k: p[k] for k in MONITOR_DEFAULTS})
+        g = self._costmap.grid
+        self.monitor.keep_clearance(self._clearance, g.origin, g.resolution, self._rpp_params.arc_clearance)
         self.failed_replans = 0
         self.waiting = False
         self._last_replan_t = -math.inf
@@ -278,84 +292,7 @@ class PlannerAgent(Agent):
         if not ok:
             self.waiting = True
 
-    # --------------------------------------------------------------- planning
-    def _grid(self, occ: np.ndarray, r0: int = 0, c0: int = 0) -> OccupancyGrid:
-        g = self._costmap.grid
-        ox, oy = g.origin
-        return OccupancyGrid(occ, g.resolution, (ox + c0 * g.resolution, oy + r0 * g.resolution))
-
-    def _plan(self, occ: np.ndarray, start, goal, r0: int = 0, c0: int = 0):
-        from ..planners import plan
-
-        grid = self._grid(np.ascontiguousarray(occ), r0, c0)
-        kwargs = self.params["plan_kwargs"] or {}
-        t0 = time.perf_counter()
-        try:
-            res = plan(grid, (int(start[0]) - r0, int(start[1]) - c0), (int(goal[0]) - r0, int(goal[1]) - c0),
-                       method=self.method, **kwargs)
-        finally:
-            self.planning_time += time.perf_counter() - t0
-        if not res.found or len(res.points) == 0:
-            return None
-        return np.asarray(res.points, dtype=np.float64)
-
-    def _snap(self, free: np.ndarray, xy):
-        g = self._costmap.grid
-        cell = g.world_to_cell(np.asarray(xy, dtype=np.float64))
-        rad = max(1, int(math.ceil(self.params["snap_radius"] / g.resolution)))
-        return nearest_free(free, cell, rad), (int(cell[0]), int(cell[1]))
-
-    def _goal_tail(self, pts: np.ndarray) -> np.ndarray:
-        """Replace/append the true goal at the end of a path planned to the goal's (snapped) cell."""
-        g = self._costmap.grid
-        gcell = g.world_to_cell(self._goal)
-        last = g.world_to_cell(pts[-1])
-        if int(gcell[0]) == int(last[0]) and int(gcell[1]) == int(last[1]):
-            pts = pts.copy()
-            pts[-1] = self._goal
-            return pts
-        if g.in_bounds(gcell):
-            d = self._costmap.static_dist[int(gcell[0]), int(gcell[1])]
-            if d - 0.5 * math.sqrt(2) * g.resolution >= self.robot_radius and self._tail_clear(pts[-1]):
-                return np.vstack([pts, self._goal[None]])
-        return pts
-
-    def _tail_clear(self, last) -> bool:
-        """Whether the straight segment from the path's last point to the true goal keeps the
-        tracker's static clearance (``arc_clearance``, or the goal's own clearance if that is less).
-        It fails e.g. when a person near the goal snapped the plan's goal far from it, so that the
-        segment would cut an obstacle's corner; the robot then drives to the snapped point and
-        replans from there."""
-        need = self._rpp_params.arc_clearance
-        if need <= 0:
-            return True
-        g = self._costmap.grid
-        ox, oy = g.origin
-        res = g.resolution
-        here = field_at(self._clearance, ox, oy, res, self._goal[0], self._goal[1])
-        seg = chord_clearance(self._clearance, ox, oy, res, float(last[0]), float(last[1]),
-                               float(self._goal[0]), float(self._goal[1]))
-        return seg >= min(need, here) - 1e-9
-
-    def _set_path(self, pose, start_cell_xy, pts: np.ndarray) -> None:
-        """Path = pose, (snapped start), planned points after the first."""
-        head = [np.asarray(pose[:2], dtype=np.float64)[None]]
-        if start_cell_xy is not None:
-            head.append(np.asarray(start_cell_xy, dtype=np.float64)[None])
-        path = np.vstack([*head, pts[1:]]) if len(pts) > 1 else np.vstack([*head, pts])
-        self.controller.set_path(path)
-        self.path = self.controller.path
-        self._best_prog = -math.inf  # progress along the new path starts afresh
-
-    def _start(self, occ_free: np.ndarray, pose):
-        """Start cell (snapped) and the snapped cell's centre if it differs from the pose's cell."""
-        start, raw = self._snap(occ_free, pose[:2])
-        if start is None:
-            return None, None
-        if start != raw:
-            return start, self._costmap.grid.cell_to_world(start)
-        return start, None
-
+    # ------------------------------------------------------------ replanning
     def _max_len(self, t: float) -> float:
         """Longest acceptable new route from the pose: the remaining route times ``detour_factor``
         plus ``detour_allowance``; unbounded once a blockage has lasted ``accept_any_after``."""
@@ -368,83 +305,6 @@ class PlannerAgent(Agent):
             return math.inf
         rem = self.controller.remaining()
         return p["detour_factor"] * rem + p["detour_allowance"]
-
-    def _global_plan(self, pose, t: float, initial: bool = False, max_len: float = math.inf) -> bool:
-        occ = self._costmap.static_inflated if initial else self._costmap.combined(t)
-        free = ~occ
-        start, snapped_xy = self._start(free, pose)
-        goal, _ = self._snap(free, self._goal)
-        if start is None or goal is None:
-            return False
-        if not initial and not self._connected(free, start, goal):
-            return False
-        pts = self._plan(occ, start, goal)
-        if pts is None:
-            return False
-        pts = self._goal_tail(pts)
-        if math.isfinite(max_len):
-            new_len = math.hypot(pts[0, 0] - pose[0], pts[0, 1] - pose[1]) + float(
-                np.hypot(*np.diff(pts, axis=0).T).sum())
-            if new_len > max_len:
-                self.rejected_replans += 1
-                return False
-        self._set_path(pose, snapped_xy, pts)
-        return True
-
-    def _connected(self, free: np.ndarray, start, goal) -> bool:
-        """Whether start and goal lie in one 8-connected free component (a labelling pass costs
-        about a millisecond on the lab map; a search that fails explores the whole component)."""
-        from scipy import ndimage
-
-        t0 = time.perf_counter()
-        labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
-        self.planning_time += time.perf_counter() - t0
-        return labels[start] != 0 and labels[start] == labels[goal]
-
-    def _local_plan(self, pose, t: float, s_block: float) -> bool:
-        """Detour from the pose to the first free point of the old path past the blockage."""
-        p = self.params
-        ctrl = self.controller
-        g = self._costmap.grid
-        occ = self._costmap.combined(t)
-        free = ~occ
-        start, snapped_xy = self._start(free, pose)
-        if start is None:
-            return False
-        s0 = s_block + p["rejoin_dist"]
-        if s0 >= ctrl.length:
-            return False
-        s = np.arange(s0, ctrl.length, 0.5 * g.resolution)
-        xs = np.interp(s, ctrl.cum, ctrl.path[:, 0])
-        ys = np.interp(s, ctrl.cum, ctrl.path[:, 1])
-        cells = g.world_to_cell(np.stack([xs, ys], axis=1))
-        inb = (cells[:, 0] >= 0) & (cells[:, 0] < g.height) & (cells[:, 1] >= 0) & (cells[:, 1] < g.width)
-        ok = np.zeros(len(s), dtype=bool)
-        ok[inb] = free[cells[inb, 0], cells[inb, 1]]
-        idx = np.flatnonzero(ok)
-        if len(idx) == 0:
-            return False
-        k = int(idx[0])
-        target = (int(cells[k, 0]), int(cells[k, 1]))
-        m = int(math.ceil(p["window_margin"] / g.resolution))
-        r0 = max(0, min(start[0], target[0]) - m)
-        r1 = min(g.height, max(start[0], target[0]) + m + 1)
-        c0 = max(0, min(start[1], target[1]) - m)
-        c1 = min(g.width, max(start[1], target[1]) + m + 1)
-        pts = self._plan(occ[r0:r1, c0:c1], start, target, r0, c0)
-        if pts is None:
-            return False
-        detour = math.hypot(pts[0, 0] - pose[0], pts[0, 1] - pose[1]) + float(
-            np.hypot(*np.diff(pts, axis=0).T).sum())
-        if detour > p["detour_factor"] * max(s[k] - ctrl.s, 0.0) + p["detour_allowance"]:
-            self.rejected_replans += 1
-            return False
-        rest_mask = ctrl.cum > s[k]
-        tail = ctrl.path[rest_mask]
-        pts = pts.copy()
-        pts[-1] = (xs[k], ys[k])
-        self._set_path(pose, snapped_xy, np.vstack([pts, tail]))
-        return True
 
     def _replan(self, pose, t: float, s_block: float | None, allow_global: bool = True,
                 force: bool = False) -> bool:
@@ -472,94 +332,148 @@ class PlannerAgent(Agent):
         return ok
 
     # -------------------------------------------------------------------- act
+    # One control cycle: sense (costmap), decide the mode (:meth:`_decide`, the state step, which
+    # also makes the replans the situation calls for), command it (one method per mode), then the
+    # collision monitor (which may slow, stop or back off) and the arc-keeping under the robot's
+    # acceleration limits.
     def _act(self, obs, info) -> np.ndarray:
-        p = self.params
         pose = np.asarray(info["pose"], dtype=np.float64)
         t = float(info.get("time", self._steps * self.dt))
         vel = np.asarray(obs["velocity"], dtype=np.float64)
-        x, y = pose[0], pose[1]
-        if math.hypot(self._goal[0] - x, self._goal[1] - y) <= self.goal_tolerance:
+        if math.hypot(self._goal[0] - pose[0], self._goal[1] - pose[1]) <= self.goal_tolerance:
             return np.zeros(2, dtype=np.float32)
         ranges = np.asarray(obs["lidar"], dtype=np.float64) * self.lidar_range
         cm = self._costmap
         cm.update(pose, ranges, self.lidar_angles, self.lidar_range, t, self.lidar_min_range)
-        ctrl = self.controller
-        can_replan = t - self._last_replan_t >= p["replan_period"] - 1e-9
-
-        hold = False
-        squeeze = False
-        standing = False
-        if self.waiting:
-            # no path at all (the first plan failed): a global plan every wait_global_period
-            if t - self._last_global_t >= p["wait_global_period"] - 1e-9:
-                self._replan(pose, t, None, force=True)
-            hold = self.waiting
-        else:
-            ctrl.update_progress(x, y)
-            s_proj = ctrl.s
-            s_block = cm.blocked(ctrl.path, ctrl.cum, s_proj, s_proj + p["replan_check_dist"], t)
-            if s_block >= 0:
-                if self._block_t0 is None:
-                    self._block_t0 = t
-                bx, by = _point(ctrl, s_block)
-                standing = cm.near_standing(bx, by)
-                waited = t - self._block_t0
-                # a standing obstacle: replan now; a moving one: give it block_patience to pass
-                if can_replan and (standing or waited >= p["block_patience"] - 1e-9):
-                    committed = t < self._commit_until and not standing
-                    allow_global = (not committed and
-                                    t - self._last_global_t >= p["wait_global_period"] - 1e-9)
-                    if self._replan(pose, t, s_block, allow_global=allow_global):
-                        s_proj = ctrl.s
-                        s_block = cm.blocked(ctrl.path, ctrl.cum, s_proj, s_proj + p["block_stop_dist"], t)
-                # Hold only while the robot's footprint (+ pass_margin), swept along the next
-                # block_stop_dist of path, would meet a hit; else pass slowly, the collision
-                # monitor keeping the people at a safe distance.
-                if s_block >= 0:
-                    if self._footprint_blocked(ctrl, s_proj, s_proj + p["block_stop_dist"]):
-                        hold = True
-                        if self._hold_t0 is None:
-                            self._hold_t0 = t
-                    else:
-                        squeeze = True
-                if not (hold and standing):
-                    self._standing_t0 = None  # counts while a standing obstacle holds the robot
-                elif self._standing_t0 is None:
-                    self._standing_t0 = t
-            else:
-                self._block_t0 = None
-                self._standing_t0 = None
-                if can_replan and p["max_path_deviation"] > 0:
-                    px, py = ctrl.path[ctrl.seg] if len(ctrl.path) == 1 else _point(ctrl, s_proj)
-                    if math.hypot(px - x, py - y) > p["max_path_deviation"]:
-                        self._replan(pose, t, None)
-
-        # No progress for stuck_time (e.g. squeezed beside a person): replan from here.
-        if not self.waiting and not hold:
-            prog = ctrl.s
-            d_goal = math.hypot(self._goal[0] - x, self._goal[1] - y)
-            if d_goal < self._best_goal - 0.1 or prog > self._best_prog + 0.1:
-                self._best_goal = min(self._best_goal, d_goal)
-                self._best_prog = max(self._best_prog, prog)
-                self._t_progress = t
-            elif t - self._t_progress > p["stuck_time"] and can_replan:
-                self._replan(pose, t, None)
-                self._t_progress = t
-        if not hold:
-            self._hold_t0 = None
-        if hold:
-            v, w = 0.0, ctrl.rotate_towards(pose, vel, self.dt)
-        elif squeeze:
-            v, w = ctrl.compute(pose, vel, self.dt)
-            if v > p["pass_speed"]:
-                w *= p["pass_speed"] / v
-                v = p["pass_speed"]
-        else:
-            v, w = ctrl.compute(pose, vel, self.dt, dynamic=(cm.stamp, t - cm.decay_time))
+        mode = self._decide(pose, t)
+        v, w = self._COMMANDS[mode](self, pose, vel, t)
         v_arc, w_arc = v, w
-        v, w = self._monitor(pose, ranges, v, w)
+        v, w = self.monitor.filter(pose, ranges, cm.last_points, v, w)
         v, w = self._keep_curvature(v, w, v_arc, w_arc, vel)
         return self._to_action(v, w)
+
+    def _decide(self, pose, t: float) -> str:
+        """The state step: this cycle's mode (``NO_PATH``, ``FOLLOW``, ``PASS`` or ``HOLD``).
+
+        Without a path: :meth:`_state_no_path`. With one, the path is checked ``replan_check_dist``
+        ahead: blocked -- :meth:`_state_blocked` (replan, then hold or pass); clear --
+        :meth:`_state_clear` (follow; replan if off the path). While moving (follow, pass) the
+        progress check may replan too (:meth:`_check_progress`)."""
+        can_replan = t - self._last_replan_t >= self.params["replan_period"] - 1e-9
+        if self.waiting:
+            mode = self._state_no_path(pose, t)
+        else:
+            ctrl = self.controller
+            ctrl.update_progress(pose[0], pose[1])
+            s_proj = ctrl.s
+            s_block = self._costmap.blocked(ctrl.path, ctrl.cum, s_proj,
+                                            s_proj + self.params["replan_check_dist"], t)
+            if s_block >= 0:
+                mode = self._state_blocked(pose, t, s_proj, s_block, can_replan)
+            else:
+                mode = self._state_clear(pose, t, s_proj, can_replan)
+        if mode in (FOLLOW, PASS):
+            self._check_progress(pose, t, can_replan)
+        if mode not in (HOLD, NO_PATH):
+            self._hold_t0 = None
+        return mode
+
+    def _state_no_path(self, pose, t: float) -> str:
+        """No path at all (the first plan failed): a global plan every ``wait_global_period``;
+        follow it once found, else keep waiting."""
+        if t - self._last_global_t >= self.params["wait_global_period"] - 1e-9:
+            self._replan(pose, t, None, force=True)
+        return NO_PATH if self.waiting else FOLLOW
+
+    def _state_blocked(self, pose, t: float, s_proj: float, s_block: float, can_replan: bool) -> str:
+        """The path is blocked at arc ``s_block``: a standing obstacle is replanned around at once,
+        a moving one is given ``block_patience`` to pass. If still blocked, hold while the robot's
+        footprint (+ ``pass_margin``) swept along the next ``block_stop_dist`` of path would meet a
+        hit, else pass slowly (the collision monitor keeping the people at a safe distance)."""
+        p = self.params
+        ctrl = self.controller
+        if self._block_t0 is None:
+            self._block_t0 = t
+        bx, by = _point(ctrl, s_block)
+        standing = self._costmap.near_standing(bx, by)
+        waited = t - self._block_t0
+        if can_replan and (standing or waited >= p["block_patience"] - 1e-9):
+            s_proj, s_block = self._replan_blocked(pose, t, s_proj, s_block, standing)
+        mode = FOLLOW
+        if s_block >= 0:
+            if self._footprint_blocked(ctrl, s_proj, s_proj + p["block_stop_dist"]):
+                mode = HOLD
+                if self._hold_t0 is None:
+                    self._hold_t0 = t
+            else:
+                mode = PASS
+        if not (mode == HOLD and standing):
+            self._standing_t0 = None  # counts while a standing obstacle holds the robot
+        elif self._standing_t0 is None:
+            self._standing_t0 = t
+        return mode
+
+    def _replan_blocked(self, pose, t: float, s_proj: float, s_block: float, standing: bool):
+        """Replan around a blockage (a global route only outside ``commit_time`` of the last one,
+        unless a standing obstacle blocks); the new ``(s_proj, s_block)``, the blockage now looked
+        for within ``block_stop_dist``, or the old ones if the replan failed."""
+        p = self.params
+        ctrl = self.controller
+        committed = t < self._commit_until and not standing
+        allow_global = (not committed and
+                        t - self._last_global_t >= p["wait_global_period"] - 1e-9)
+        if self._replan(pose, t, s_block, allow_global=allow_global):
+            s_proj = ctrl.s
+            s_block = self._costmap.blocked(ctrl.path, ctrl.cum, s_proj, s_proj + p["block_stop_dist"], t)
+        return s_proj, s_block
+
+    def _state_clear(self, pose, t: float, s_proj: float, can_replan: bool) -> str:
+        """The path is clear ahead: follow it; farther than ``max_path_deviation`` from it (after a
+        back-off), replan."""
+        p = self.params
+        ctrl = self.controller
+        self._block_t0 = None
+        self._standing_t0 = None
+        if can_replan and p["max_path_deviation"] > 0:
+            px, py = ctrl.path[ctrl.seg] if len(ctrl.path) == 1 else _point(ctrl, s_proj)
+            if math.hypot(px - pose[0], py - pose[1]) > p["max_path_deviation"]:
+                self._replan(pose, t, None)
+        return FOLLOW
+
+    def _check_progress(self, pose, t: float, can_replan: bool) -> None:
+        """No progress (towards the goal or along the path) for ``stuck_time``, e.g. squeezed
+        beside a person: replan from here."""
+        x, y = pose[0], pose[1]
+        prog = self.controller.s
+        d_goal = math.hypot(self._goal[0] - x, self._goal[1] - y)
+        if d_goal < self._best_goal - 0.1 or prog > self._best_prog + 0.1:
+            self._best_goal = min(self._best_goal, d_goal)
+            self._best_prog = max(self._best_prog, prog)
+            self._t_progress = t
+        elif t - self._t_progress > self.params["stuck_time"] and can_replan:
+            self._replan(pose, t, None)
+            self._t_progress = t
+
+    # The command of each mode.
+    def _command_hold(self, pose, vel, t: float) -> tuple[float, float]:
+        """Hold (no path, or a hit in the footprint's way): turn in place towards the carrot."""
+        return 0.0, self.controller.rotate_towards(pose, vel, self.dt)
+
+    def _command_pass(self, pose, vel, t: float) -> tuple[float, float]:
+        """Pass the marked cells at no more than ``pass_speed`` (same arc)."""
+        v, w = self.controller.compute(pose, vel, self.dt)
+        if v > self.params["pass_speed"]:
+            w *= self.params["pass_speed"] / v
+            v = self.params["pass_speed"]
+        return v, w
+
+    def _command_follow(self, pose, vel, t: float) -> tuple[float, float]:
+        """Track the path, the carrot kept out of the dynamic layer."""
+        cm = self._costmap
+        return self.controller.compute(pose, vel, self.dt, dynamic=(cm.stamp, t - cm.decay_time))
+
+    _COMMANDS: ClassVar[dict] = {NO_PATH: _command_hold, HOLD: _command_hold,
+                                 PASS: _command_pass, FOLLOW: _command_follow}
 
     def _keep_curvature(self, v: float, w: float, v_arc: float, w_arc: float, vel) -> tuple[float, float]:
         """Keep the robot on the tracker's (checked) arc while its speed is acceleration-limited.
@@ -613,86 +527,6 @@ class PlannerAgent(Agent):
         r = self.robot_radius + self.params["pass_margin"]
         d2 = (xs[:, None] - pts[None, :, 0]) ** 2 + (ys[:, None] - pts[None, :, 1]) ** 2
         return bool((d2 < r * r).any())
-
-    # ------------------------------------------------------- collision monitor
-    def _monitor(self, pose, ranges, v: float, w: float):
-        """Slow / stop / back off for people ahead (see the module docstring)."""
-        p = self.params
-        rr = self.robot_radius
-        th = pose[2]
-        pts = self._costmap.last_points
-        if len(pts):
-            dx = pts[:, 0] - pose[0]
-            dy = pts[:, 1] - pose[1]
-            c, s = math.cos(th), math.sin(th)
-            xr = c * dx + s * dy
-            yr = -s * dx + c * dy
-            gap = np.hypot(xr, yr) - rr
-            front = xr > 0
-            if v > 0:
-                # Nav2 collision_monitor "approach": time until the footprint, moving on the
-                # commanded arc, comes within collision_margin of a hit; scale the command so
-                # that this time is at least time_before_collision.
-                t_hit = _time_to_collision(xr, yr, v, w, rr + p["collision_margin"],
-                                           p["time_before_collision"], self.dt)
-                if t_hit < p["time_before_collision"]:
-                    scale = t_hit / p["time_before_collision"]
-                    v, w = v * scale, w * scale
-                # moving stop_dist forward would bring a person within collision_margin: stop
-                if (np.hypot(xr - p["stop_dist"], yr) < rr + p["collision_margin"]).any():
-                    v = 0.0
-            near = front & (gap < p["backoff_trigger_dist"])
-            if (near.any() and p["backoff_speed"] > 0 and self._rear_clear(ranges)
-                    and self._backoff_keeps_clearance(pose)):
-                v, w = -p["backoff_speed"], 0.0
-        # Anything (mapped or not) that moving hard_stop_dist forward would touch: no forward motion.
-        if v > 0 and p["hard_stop_dist"] > 0:
-            near = ranges < rr + p["hard_stop_dist"] + 1e-6
-            if near.any():
-                xr = ranges[near] * self._cos[near]
-                yr = ranges[near] * self._sin[near]
-                if (np.hypot(xr - p["hard_stop_dist"], yr) < rr).any():
-                    v = 0.0
-        return v, w
-
-    def _backoff_keeps_clearance(self, pose) -> bool:
-        """Whether backing off (two control periods at ``backoff_speed``) keeps the static clearance
-        the tracker keeps (``arc_clearance``, or the robot's present clearance if that is less)."""
-        need = self._rpp_params.arc_clearance
-        if need <= 0:
-            return True
-        g = self._costmap.grid
-        ox, oy = g.origin
-        here = field_at(self._clearance, ox, oy, g.resolution, pose[0], pose[1])
-        back = 2.0 * self.params["backoff_speed"] * self.dt
-        bx = pose[0] - back * math.cos(pose[2])
-        by = pose[1] - back * math.sin(pose[2])
-        return field_at(self._clearance, ox, oy, g.resolution, bx, by) >= min(need, here)
-
-    def _rear_clear(self, ranges) -> bool:
-        rr = self.robot_radius
-        hit = ranges < self.lidar_range * (1 - 1e-6)
-        xr = ranges * self._cos
-        yr = ranges * self._sin
-        behind = hit & (xr < 0) & (np.abs(yr) < rr + self.params["lateral_margin"])
-        return not bool(((-xr[behind]) - rr < self.params["backoff_clear_dist"]).any())
-
-
-def _time_to_collision(xr, yr, v: float, w: float, radius: float, horizon: float, dt: float) -> float:
-    """First time (s, on a ``dt`` grid up to ``horizon``) at which the robot centre, moving on the arc
-    ``(v, w)`` from the origin of its frame, comes within ``radius`` of one of the points; ``inf`` if none."""
-    k = np.arange(1, int(math.ceil(horizon / dt)) + 1) * dt
-    if abs(w) > 1e-6:
-        ax = v / w * np.sin(w * k)
-        ay = v / w * (1.0 - np.cos(w * k))
-    else:
-        ax = v * k
-        ay = np.zeros_like(k)
-    d2 = (ax[:, None] - xr[None, :]) ** 2 + (ay[:, None] - yr[None, :]) ** 2
-    hit = (d2 < radius * radius).any(axis=1)
-    if not hit.any():
-        return math.inf
-    return float(k[int(np.argmax(hit))] - dt)
 
 
 def _point(ctrl: RegulatedPurePursuit, s: float):

@@ -75,9 +75,14 @@ def test_wheel_holds_the_package_and_its_data(wheel_site):
         "astarlab/envs/maps/lab.yaml",
         "astarlab/envs/maps/lab.pgm",
         "astarlab/agents/__init__.py",
+        "astarlab/evaluation/__init__.py",
+        "astarlab/evaluation/paper.py",
+        "astarlab/paper_published.json",
+        "astarlab/envs/physics.py",
     ):
         assert required in names, required
-    assert not any(n.startswith(("tests/", "astarlab/tests/", "benchmarks/")) for n in names)
+    assert not any(n.startswith(("tests/", "astarlab/tests/", "benchmarks/", "scripts/", "astarlab/scripts/"))
+                   for n in names)  # fmt: skip
 
 
 @pytest.mark.parametrize("where", ["repo_root", "elsewhere"])
@@ -106,3 +111,14 @@ def test_editable_install_imports_the_work_tree(tmp_path, where):
     file, registered = _probe(cwd)
     assert Path(file).resolve() == (ROOT / "__init__.py").resolve()
     assert registered == "True"
+
+
+def test_pymunk_pin_matches_the_adapters_supported_range():
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
+
+    from astarlab.envs import physics
+
+    deps = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
+    (pin,) = [d for d in deps if d.startswith("pymunk")]
+    (lo_major, lo_minor), (hi_major, hi_minor) = physics.SUPPORTED
+    assert pin == f"pymunk>={lo_major}.{lo_minor},<{hi_major}", (pin, physics.SUPPORTED)

@@ -55,13 +55,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..planners.geometry import wrap_angle
 from .base import Agent
 
 __all__ = ["APFAgent"]
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class APFAgent(Agent):
@@ -234,8 +231,8 @@ class APFAgent(Agent):
         _, a = near
         # Tangent a - pi/2 keeps the obstacle on the left (side +1), a + pi/2 on the right (side -1):
         # pick the one closer to the goal's bearing; alternate on repeated escapes.
-        right = abs(_wrap(a - math.pi / 2 - bearing))
-        left = abs(_wrap(a + math.pi / 2 - bearing))
+        right = abs(wrap_angle(a - math.pi / 2 - bearing))
+        left = abs(wrap_angle(a + math.pi / 2 - bearing))
         side = 1.0 if right < left else -1.0
         return side if self._escapes % 2 == 1 else -side
 
@@ -247,10 +244,10 @@ class APFAgent(Agent):
             if t >= self._rw_next:
                 self._rw_heading = th + float(self.rng.uniform(-math.pi, math.pi))  # world frame
                 self._rw_next = t + p["random_walk_period"]
-            return _wrap(self._rw_heading - th)
+            return wrap_angle(self._rw_heading - th)
         clear, a = near
         # Tangent to the obstacle (keep it on the side given by self._side) plus a correction
         # that steers toward the wall when too far and away when too close.
         tangent = a - self._side * math.pi / 2
         corr = float(np.clip(p["k_follow"] * (clear - p["follow_dist"]), -math.pi / 3, math.pi / 3))
-        return _wrap(tangent + self._side * corr)
+        return wrap_angle(tangent + self._side * corr)

@@ -25,7 +25,6 @@ Parameters are declared in a class's ``PARAMS`` (name -> default); an unknown on
 from __future__ import annotations
 
 import copy
-import math
 from typing import Any, ClassVar
 
 import numpy as np
@@ -162,8 +161,3 @@ class RandomAgent(Agent):
 
     def _act(self, obs, info) -> np.ndarray:
         return np.asarray(self.action_space.sample(), dtype=np.float32)
-
-
-def wrap_angle(a):
-    """Angle(s) wrapped to ``[-pi, pi)``."""
-    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi

@@ -57,7 +57,9 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit
 
-__all__ = ["RPPParams", "RegulatedPurePursuit", "chord_clearance", "field_at", "point_at", "wrap_to_pi"]
+from ..planners.geometry import wrap_angle
+
+__all__ = ["RPPParams", "RegulatedPurePursuit", "chord_clearance", "field_at", "point_at"]
 
 _NO_STAMP = np.zeros((1, 1))
 
@@ -328,12 +330,6 @@ def _arc_ok(clear, need, stamp, t_min, use_dyn, ox, oy, res, x, y, th, cx, cy):
     return True
 
 
-def wrap_to_pi(a: float) -> float:
-    """A scalar angle wrapped to ``[-pi, pi)`` (``math`` floats; the array version is
-    :func:`~astarlab.agents.base.wrap_angle`)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 class RegulatedPurePursuit:
     """Tracks a world-frame polyline; :meth:`compute` returns ``(v, omega)`` in SI units.
 
@@ -530,7 +526,7 @@ class RegulatedPurePursuit:
         if self.carrot is None:
             return 0.0
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        angle = wrap_to_pi(math.atan2(self.carrot[1] - y, self.carrot[0] - x) - th)
+        angle = wrap_angle(math.atan2(self.carrot[1] - y, self.carrot[0] - x) - th)
         if abs(angle) < min_angle:
             return 0.0
         return self._rotate(angle, float(velocity[1]), dt)

@@ -33,6 +33,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..planners.geometry import wrap_angle
 from .base import Agent
 
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "checkpoints"
@@ -363,7 +364,7 @@ class SubgoalTracker:
         self.carrot = self.point_at(self._s + self.lookahead)
         dx, dy = self.carrot[0] - pose[0], self.carrot[1] - pose[1]
         dist = min(math.hypot(dx, dy), SUBGOAL_DIST_MAX)
-        bearing = (math.atan2(dy, dx) - pose[2] + math.pi) % (2.0 * math.pi) - math.pi
+        bearing = wrap_angle(math.atan2(dy, dx) - pose[2])
         return np.array([dist, bearing], dtype=np.float32)
 
 

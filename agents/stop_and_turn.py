@@ -38,7 +38,8 @@ import math
 
 import numpy as np
 
-from .controller import RegulatedPurePursuit, RPPParams, wrap_to_pi
+from ..planners.geometry import wrap_angle
+from .controller import RegulatedPurePursuit, RPPParams
 
 __all__ = ["StopAndTurn", "merge_collinear"]
 
@@ -197,7 +198,7 @@ class StopAndTurn(RegulatedPurePursuit):
         dist = math.hypot(px - x, py - y)
         if k == n - 1 and (dist <= self.vertex_xy_tolerance or along <= 0.0):
             return 0.0, 0.0  # end of the path
-        err = wrap_to_pi(math.atan2(py - y, px - x) - th)
+        err = wrap_angle(math.atan2(py - y, px - x) - th)
         if not self.turning and abs(err) > self.angular_dist_threshold and dist > self.vertex_xy_tolerance:
             self.turning = True  # displaced: stop and turn again
         if self.turning:
@@ -227,7 +228,7 @@ class StopAndTurn(RegulatedPurePursuit):
         if self.carrot is None:
             return 0.0
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        err = wrap_to_pi(math.atan2(self.carrot[1] - y, self.carrot[0] - x) - th)
+        err = wrap_angle(math.atan2(self.carrot[1] - y, self.carrot[0] - x) - th)
         if abs(err) < min_angle:
             return 0.0
         return self._turn_rate(err, float(velocity[1]), dt)

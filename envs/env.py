@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..planners.geometry import wrap_angle
 from . import scenarios as _sc
 from .config import RENDER_MODES, default_config, episode_config, make_config
 from .reward import GeodesicPotential, Reward, geodesic_field, min_gap
@@ -302,7 +303,7 @@ class AStarLabEnv(gym.Env):
         dx = self.goal[0] - x
         dy = self.goal[1] - y
         dist = math.hypot(dx, dy)
-        bearing = (math.atan2(dy, dx) - th + math.pi) % (2.0 * math.pi) - math.pi
+        bearing = wrap_angle(math.atan2(dy, dx) - th)
         v, w = world.robot_velocity
         vm, wm = self._v_max, self._w_max
         v = vm if v > vm else (-vm if v < -vm else v)

@@ -85,6 +85,7 @@ import numpy as np
 import pymunk
 from numba import njit
 
+from ..planners.geometry import wrap_angle
 from .humans import (
     HI_COLS,
     HI_FINISHED,
@@ -567,7 +568,7 @@ class World:
     def _update_pose(self) -> None:
         p = self.robot_body.position
         a = self.robot_body.angle
-        a = (a + math.pi) % (2.0 * math.pi) - math.pi
+        a = wrap_angle(a)
         self._pose = (float(p.x), float(p.y), a)
 
     # -------------------------------------------------------------------- step

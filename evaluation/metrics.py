@@ -18,8 +18,12 @@ DETOUR_TOLERANCE = 0.1  # m: farther than this from the straight route counts as
 
 # =============================================================================================== metrics
 def wrap_angle(a):
-    """Wrap angles (radians) to ``[-pi, pi)``."""
-    return (np.asarray(a, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+    """:func:`astarlab.planners.geometry.wrap_angle` (imported on use: ``astarlab.planners`` loads numba,
+    and ``import astarlab.evaluate`` stays cheap)."""
+    from astarlab.planners.geometry import wrap_angle as wrap
+
+    return wrap(a)
+
 
 
 def path_length(xy) -> float:

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _kernels as K
+from .geometry import wrap_angle
 from .grid import OccupancyGrid
 
 __all__ = [
@@ -621,7 +622,7 @@ def path_metrics(points, *, angle_tol: float = 1e-9) -> dict:
     seglen = np.hypot(seg[:, 0], seg[:, 1])
     seg = seg[seglen > 0]
     heading = np.arctan2(seg[:, 1], seg[:, 0])
-    turn = np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi)
+    turn = np.abs(wrap_angle(np.diff(heading)))
     return {
         "length": float(seglen.sum()),
         "nodes": n,

@@ -36,7 +36,7 @@ Robot
 
 People
     Kinematic ``pymunk.Circle`` bodies (radius ``human_radius``) moved by the compiled
-    social force model of :mod:`astarlab.envs.humans` (Helbing & Molnar 1995) along
+    social force model of :mod:`astarlab.envs.people.model` (Helbing & Molnar 1995) along
     their :class:`~astarlab.envs.scenarios.HumanSpec` routes. Each control step the
     social force model advances the people by ``dt`` (``human_substeps`` integration
     steps, walls enforced by projection) and their pymunk bodies are given the matching
@@ -45,10 +45,12 @@ People
     pymunk (shape filters drop people-wall and people-people pairs; the social force
     keeps them apart). ``humans_react_to_robot=False`` makes the robot invisible to
     them (CrowdNav's hard case). A person flagged stuck by the model (no progress for
-    ``stuck_time``) is handled here (:meth:`World._reroute`): a fresh way round whoever
-    blocks it, stepping aside for them, a new goal ("random") or turning round; the
-    routes come from the people's :class:`~astarlab.envs.humans.PeopleRouter`
-    (:attr:`World.router`, shared with the scenario generators).
+    ``stuck_time``) is handled by the world's :class:`~astarlab.envs.people.crowd.Crowd`
+    (:attr:`World.crowd`, :meth:`Crowd.reroute <astarlab.envs.people.crowd.Crowd.reroute>`):
+    a fresh way round whoever blocks it, stepping aside for them, a new goal ("random") or
+    turning round; the routes come from the people's
+    :class:`~astarlab.envs.people.router.PeopleRouter` (:attr:`World.router`, shared with
+    the scenario generators).
 
 Collisions
     ``Space.on_collision`` ``pre_solve`` callbacks latch :attr:`World.collided_obstacle`
@@ -86,33 +88,10 @@ import pymunk
 from numba import njit
 
 from ..planners.geometry import wrap_angle
-from .humans import (
-    HI_COLS,
-    HI_FINISHED,
-    HI_LEN,
-    HI_LOOP,
-    HI_LOOP0,
-    HI_MODE,
-    HI_NSTUCK,
-    HI_PAUSE,
-    HI_START,
-    HI_STUCK,
-    HI_WP,
-    HS_BEST,
-    HS_COLS,
-    HS_DELAY,
-    HS_PAUSE,
-    HS_R,
-    HS_STILL,
-    MODE_STATIC,
-    MODE_WALK,
-    SocialForceParams,
-    min_wall_clearance,
-    people_router,
-    project_out_all,
-    social_force_step,
-)
 from .lidar import build_bins, cast_rays_rotated, min_distance_to_rects, point_rect_distance
+from .people import model as people_model
+from .people.crowd import Crowd
+from .people.params import SocialForceParams
 from .physics import get_angle, get_velocity, set_velocity
 
 __all__ = ["COLLISION_HUMAN", "COLLISION_ROBOT", "COLLISION_WALL", "World", "merge_rectangles"]
@@ -126,7 +105,6 @@ CATEGORY_WALL = 0b001
 CATEGORY_HUMAN = 0b010
 CATEGORY_ROBOT = 0b100
 
-_BEHAVIOURS = ("crossing", "random", "static")
 _CONTACT_MARGIN = 0.01  # m, slack of the contact-free test (see World.step)
 
 
@@ -232,7 +210,7 @@ class World:
         a_max, alpha_max: acceleration limits (m/s^2, rad/s^2).
         human_radius: people's disc radius (m).
         humans_react_to_robot: whether the social force includes the robot.
-        social_force: :class:`~astarlab.envs.humans.SocialForceParams` or a dict of overrides.
+        social_force: :class:`~astarlab.envs.people.params.SocialForceParams` or a dict of overrides.
         bin_size: side (m) of the lidar's acceleration cells; ``None`` picks
             ``max(0.5, 4 * resolution)``.
         boundary_thickness: thickness (m) of the walls added around the map.
@@ -336,10 +314,12 @@ class World:
         self.steps = 0
         self.collided_obstacle = False
         self.collided_human = False
-        self._set_humans([])
+        self.crowd = Crowd(
+            grid, self.human_radius, self.social_force, self.humans_react_to_robot, self.robot_radius
+        )
+        self.crowd.set_humans([], self.rects)
         self.rng = np.random.default_rng(0)
         self.route_fn = None
-        self._router = None
         self._beam_cache = None
         self.space = None
         self.robot_body = None
@@ -360,26 +340,26 @@ class World:
     @property
     def human_positions(self) -> np.ndarray:
         """``(H, 2)`` centres (a copy)."""
-        return self._hs[:, 0:2].copy()
+        return self.crowd.hs[:, 0:2].copy()
 
     @property
     def human_velocities(self) -> np.ndarray:
         """``(H, 2)`` velocities (a copy)."""
-        return self._hs[:, 2:4].copy()
+        return self.crowd.hs[:, 2:4].copy()
 
     @property
     def human_radii(self) -> np.ndarray:
         """``(H,)`` radii (a copy)."""
-        return self._hs[:, 4].copy()
+        return self.crowd.hs[:, 4].copy()
 
     @property
     def num_humans(self) -> int:
-        return self._hs.shape[0]
+        return self.crowd.hs.shape[0]
 
     @property
     def human_routes(self) -> list[np.ndarray]:
         """Each person's current route (``(K, 2)`` waypoints; copies)."""
-        return [r.copy() for r in self._routes]
+        return [r.copy() for r in self.crowd.routes]
 
     @property
     def num_static_shapes(self) -> int:
@@ -389,7 +369,7 @@ class World:
     @property
     def human_waypoint_index(self) -> np.ndarray:
         """Index of each person's current target waypoint within its route (a copy)."""
-        return self._hi[:, HI_WP].copy()
+        return self.crowd.hi[:, people_model.HI_WP].copy()
 
     # ------------------------------------------------------------------ reset
     def reset(
@@ -426,7 +406,7 @@ class World:
             )
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.route_fn = route_fn
-        self._set_humans(list(humans))
+        self.crowd.set_humans(list(humans), self.rects)
         self._v = 0.0
         self._w = 0.0
         self._vxy = (0.0, 0.0)
@@ -436,69 +416,6 @@ class World:
         self.collided_human = False
         self._build_space(x, y, th)
         self._update_pose()
-
-    def _set_humans(self, specs: list) -> None:
-        n = len(specs)
-        routes = []
-        hs = np.zeros((n, HS_COLS))
-        hi = np.zeros((n, HI_COLS), dtype=np.int64)
-        behaviours = []
-        for i, s in enumerate(specs):
-            try:
-                route = np.asarray(s.route, dtype=np.float64)
-                behaviour = s.behaviour
-                speed = float(s.speed)
-                loop = bool(s.loop)
-            except AttributeError as exc:
-                raise TypeError(
-                    f"human {i}: expected a HumanSpec (route, speed, behaviour, loop), {exc}"
-                ) from exc
-            delay = float(getattr(s, "start_delay", 0.0))
-            if route.ndim == 1 and route.shape == (2,):
-                route = route[None, :]
-            if route.ndim != 2 or route.shape[1] != 2 or route.shape[0] < 1:
-                raise ValueError(
-                    f"human {i}: route must be a (K, 2) array of waypoints, got shape {route.shape}"
-                )
-            if not np.isfinite(route).all():
-                raise ValueError(f"human {i}: route has non-finite waypoints")
-            if behaviour not in _BEHAVIOURS:
-                raise ValueError(f"human {i}: behaviour must be one of {_BEHAVIOURS}, got {behaviour!r}")
-            if behaviour != "static" and not (math.isfinite(speed) and speed > 0):
-                raise ValueError(f"human {i}: speed must be a positive finite number, got {speed!r}")
-            if not (math.isfinite(delay) and delay >= 0):
-                raise ValueError(f"human {i}: start_delay must be >= 0, got {delay!r}")
-            x, y = float(route[0, 0]), float(route[0, 1])
-            if min_distance_to_rects(x, y, self.rects) <= 0.0:
-                raise ValueError(f"human {i}: route start ({x}, {y}) lies inside an obstacle")
-            routes.append(np.ascontiguousarray(route))
-            behaviours.append(behaviour)
-            hs[i, 0:7] = (x, y, 0.0, 0.0, self.human_radius, 0.0 if behaviour == "static" else speed, delay)
-            hs[i, HS_BEST] = math.inf
-            hi[i, HI_PAUSE] = -1
-            hi[i, HI_WP] = 1 if len(route) > 1 else 0
-            hi[i, HI_LOOP] = int(loop)
-            hi[i, HI_MODE] = MODE_STATIC if behaviour == "static" else MODE_WALK
-        self._hbehaviour = behaviours
-        self._routes = routes
-        self._stuck_last = np.full((n, 3), -math.inf)  # time, x, y of each person's last stuck event
-        self._turned = np.full(n, -math.inf)  # when each person last turned round
-        self._hs = hs
-        self._hi = hi
-        self._pack_routes()
-        # people that start against a wall are projected clear of it
-        if n and (min_wall_clearance(hs, self.rects) < 0).any():
-            project_out_all(hs, self.rects)
-
-    def _pack_routes(self) -> None:
-        lens = np.array([len(r) for r in self._routes], dtype=np.int64)
-        self._hi[:, HI_LEN] = lens
-        self._hi[:, HI_START] = np.cumsum(lens) - lens
-        self._route_pts = (
-            np.ascontiguousarray(np.vstack(self._routes), dtype=np.float64)
-            if self._routes
-            else np.zeros((0, 2))
-        )
 
     # ------------------------------------------------------------ pymunk space
     def _build_space(self, x: float, y: float, th: float) -> None:
@@ -535,10 +452,10 @@ class World:
 
         human_filter = pymunk.ShapeFilter(categories=CATEGORY_HUMAN, mask=CATEGORY_ROBOT)
         bodies = []
-        for i in range(self._hs.shape[0]):
+        for i in range(self.crowd.hs.shape[0]):
             hb = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-            hb.position = (float(self._hs[i, 0]), float(self._hs[i, 1]))
-            hs = pymunk.Circle(hb, float(self._hs[i, 4]))
+            hb.position = (float(self.crowd.hs[i, 0]), float(self.crowd.hs[i, 1]))
+            hs = pymunk.Circle(hb, float(self.crowd.hs[i, 4]))
             hs.collision_type = COLLISION_HUMAN
             hs.filter = human_filter
             hs.friction = 0.0
@@ -604,10 +521,10 @@ class World:
         motion = self._no_motion
         if self.human_bodies:
             x, y, _ = self._pose
-            motion, nfin = social_force_step(
-                self._hs,
-                self._hi,
-                self._route_pts,
+            motion, nfin = people_model.social_force_step(
+                self.crowd.hs,
+                self.crowd.hi,
+                self.crowd.route_pts,
                 self.time,
                 dt,
                 self.human_substeps,
@@ -647,10 +564,10 @@ class World:
                 self.bins.start,
                 self.bins.items,
                 self.bins.geom,
-                self._hs,
+                self.crowd.hs,
                 motion,
                 dt,
-                HS_R,
+                people_model.HS_R,
             )
         if free:
             if self._vf_on:
@@ -670,203 +587,12 @@ class World:
         self.time = self.steps * dt
         self._update_pose()
         if nfin:
-            self._renew_routes()
+            self.crowd.renew_routes(self.time, self._pose, self.rng, self.route_fn)
 
     @property
     def router(self):
-        """The people's :class:`~astarlab.envs.humans.PeopleRouter` for this map (built on first use)."""
-        if self._router is None:
-            self._router = people_router(self.grid, self.human_radius)
-        return self._router
-
-    def _renew_routes(self) -> None:
-        changed = False
-        for i in np.flatnonzero(self._hi[:, HI_STUCK]):
-            self._hi[i, HI_STUCK] = 0
-            changed |= self._reroute(int(i))
-        for i in np.flatnonzero(self._hi[:, HI_FINISHED]):
-            if self._hbehaviour[i] != "random" or self._hi[i, HI_FINISHED] != 1:
-                continue
-            if self.route_fn is not None:
-                pos = self._hs[i, 0:2].copy()
-                route = np.asarray(self.route_fn(int(i), pos, self.rng), dtype=np.float64)
-                if (
-                    route.ndim != 2
-                    or route.shape[1] != 2
-                    or route.shape[0] < 1
-                    or not np.isfinite(route).all()
-                ):
-                    raise ValueError(f"route_fn returned an invalid route for human {i}: shape {route.shape}")
-            else:
-                route = self._routes[i][::-1].copy()
-            self._set_route(i, route, 1 if len(route) > 1 else 0, 0)
-            self._hi[i, HI_FINISHED] = 0
-            changed = True
-        if changed:
-            self._pack_routes()
-
-    def _set_route(self, i: int, route: np.ndarray, wp: int, loop0: int, pause_at: int = -1) -> None:
-        self._routes[i] = np.ascontiguousarray(route, dtype=np.float64)
-        self._hi[i, HI_WP] = wp
-        self._hi[i, HI_LOOP0] = loop0
-        self._hi[i, HI_PAUSE] = pause_at
-        self._hs[i, HS_BEST] = math.inf
-        self._hs[i, HS_STILL] = 0.0
-
-    def _blocker(self, i: int):
-        """Who stands in person ``i``'s way: the nearest (surface gap) of the robot, when people
-        react to it, within ``robot_slow_distance`` and the other people within 0.4 m that lie
-        in the person's lane (ahead towards the waypoint, the centre less than the two radii
-        + 0.15 m off the line of walk); failing that, anyone touching-close (gap < 0.3 m) on
-        the waypoint's side. Returns ``(j, x, y, r)`` with ``j = -1`` for the robot, or ``None``."""
-        hs = self._hs
-        x, y, r = hs[i, 0], hs[i, 1], hs[i, HS_R]
-        k = self._hi[i, HI_START] + self._hi[i, HI_WP]
-        ex, ey = self._route_pts[k, 0] - x, self._route_pts[k, 1] - y
-        n = math.hypot(ex, ey)
-        if n > 1e-9:
-            ex, ey = ex / n, ey / n
-        cands = [(j, hs[j, 0], hs[j, 1], hs[j, HS_R], 0.4) for j in range(hs.shape[0]) if j != i]
-        if self.humans_react_to_robot:
-            rx, ry, _ = self._pose
-            cands.append((-1, rx, ry, self.robot_radius, self.social_force.robot_slow_distance))
-        lane, near = None, None
-        best_l, best_n = math.inf, 0.3
-        for j, bx, by, br, reach in cands:
-            dx, dy = bx - x, by - y
-            gap = math.hypot(dx, dy) - r - br
-            along = dx * ex + dy * ey
-            if along <= 0.0:
-                continue
-            if gap < reach and abs(dx * ey - dy * ex) < r + br + 0.15 and gap < best_l:
-                best_l, lane = gap, (j, bx, by, br)
-            if gap < best_n:
-                best_n, near = gap, (j, bx, by, br)
-        return lane if lane is not None else near
-
-    def _yielding(self, j: int) -> bool:
-        return j >= 0 and (self._hi[j, HI_PAUSE] >= 0 or self.time < self._hs[j, HS_DELAY])
-
-    def _reroute(self, i: int) -> bool:
-        """Person ``i`` is stuck (no progress towards its waypoint for ``stuck_time``).
-
-        * First event (not within 1 m and a few seconds of the previous one): plan a fresh
-          way from where the person stands to the waypoint around whoever blocks it (a
-          person or, when people react to it, the robot: their disc grown by the person's
-          radius + 0.15 m) and the robot; if only the blocked way exists, go on as below.
-        * Stuck again (or at once, see above), and the blocker is not already stepping
-          aside: a "random" walker takes a new goal (``route_fn`` if given, else a random
-          free point it can reach without passing the blockers).
-        * Others, at the second event, if someone blocks them and they stand in that one's
-          way: step aside -- walk to the nearest spot 0.6-2.5 m away that keeps
-          ``2 r + 0.2`` m off the other's way (the other person's next waypoints; for the
-          robot, the line from it through this person), wait there ``yield_pause`` s, then
-          go on -- how people resolve a doorway or corridor standoff.
-        * Otherwise a looping route is walked the other way round from the previous
-          waypoint (at most once per ``3 stuck_time + yield_pause``, so that a standoff does
-          not make it flip back and forth); else the way re-planned.
-
-        Returns whether the route changed.
-        """
-        route = self._routes[i]
-        n = len(route)
-        k = int(self._hi[i, HI_WP])
-        loop = bool(self._hi[i, HI_LOOP]) and n > 1
-        pos = self._hs[i, 0:2].copy()
-        # consecutive events: stuck again within 1 m of the last stuck spot, soon after it
-        sf = self.social_force
-        t_prev, x_prev, y_prev = self._stuck_last[i]
-        recent = self.time - t_prev <= 3.0 * sf.stuck_time + sf.yield_pause + 1.0
-        if recent and math.hypot(pos[0] - x_prev, pos[1] - y_prev) <= 1.0:
-            self._hi[i, HI_NSTUCK] += 1
-        else:
-            self._hi[i, HI_NSTUCK] = 1
-        self._stuck_last[i] = (self.time, pos[0], pos[1])
-        again = self._hi[i, HI_NSTUCK] >= 2
-        ri = float(self._hs[i, HS_R])
-        router = self.router
-        blocks = []
-
-        def block(bx, by, br):
-            # the disc grown by the person's radius + 0.15 m, but leaving the person 0.15 m
-            d = math.hypot(bx - pos[0], by - pos[1])
-            blocks.append((bx, by, max(min(br + ri + 0.15, d - ri - 0.15), br)))
-
-        if self.humans_react_to_robot:
-            x, y, _ = self._pose
-            block(x, y, self.robot_radius)
-        blocker = self._blocker(i)
-        if blocker is not None and blocker[0] >= 0:
-            block(blocker[1], blocker[2], blocker[3])
-
-        if loop:
-            # the repeating part of the route (after a re-plan, a lead-in precedes it)
-            lp = route[int(self._hi[i, HI_LOOP0]) :]
-            kk = max(k - int(self._hi[i, HI_LOOP0]), 0)
-            cycle = np.concatenate([lp[kk:], lp[:kk]])
-        else:
-            cycle = route[k:]
-
-        if not again or (blocker is not None and self._yielding(blocker[0])):
-            detour = router.route(pos, cycle[0], blocks, detour=3.0)
-            if detour is not None or blocker is None or self._yielding(blocker[0]):
-                if detour is None:
-                    detour = router.route(pos, cycle[0])
-                return self._take_detour(i, detour, cycle, loop)
-        if self._hbehaviour[i] == "random":
-            if self.route_fn is not None:
-                new = np.asarray(self.route_fn(int(i), pos, self.rng), dtype=np.float64)
-                if new.ndim != 2 or new.shape[1] != 2 or new.shape[0] < 1 or not np.isfinite(new).all():
-                    raise ValueError(f"route_fn returned an invalid route for human {i}: shape {new.shape}")
-            else:
-                # a goal reachable without passing the blockers, else anywhere in the region
-                goal = router.random_goal(pos, self.rng, blocks=blocks)
-                new = router.route(pos, goal, blocks) if math.dist(goal, pos) >= 1.0 else None
-                if new is None:
-                    new = router.route(pos, router.random_goal(pos, self.rng))
-            if new is not None:
-                if loop and self.route_fn is None:
-                    new = np.concatenate([new, new[-2::-1]])
-                self._set_route(i, new, 1 if len(new) > 1 else 0, 0)
-                self._hi[i, HI_FINISHED] = 0
-                return True
-        if blocker is not None and self._hi[i, HI_NSTUCK] <= 2:
-            j, bx, by, _ = blocker
-            if j >= 0:
-                q = self._hi[j, HI_START] + self._hi[j, HI_WP]
-                end = self._hi[j, HI_START] + self._hi[j, HI_LEN]
-                other = np.vstack([[bx, by], self._route_pts[q : min(q + 3, end)]])
-            else:  # the robot's way is unknown: the line from it through this person
-                u = pos - (bx, by)
-                other = np.array([[bx, by], pos + 3.0 * u / max(float(np.hypot(*u)), 1e-9)])
-            aside = router.yield_spot(
-                pos, other, 2 * ri + 0.2, blocks, min_distance=self.social_force.waypoint_tolerance + 0.2
-            )
-            if aside is not None:
-                back = router.route(aside[-1], cycle[0])
-                if back is not None:
-                    new = np.concatenate([aside[:-1], back[:-1], cycle])
-                    self._set_route(
-                        i, new, 1, len(aside) + len(back) - 2 if loop else 0, pause_at=len(aside) - 1
-                    )
-                    self._hs[i, HS_PAUSE] = self.social_force.yield_pause
-                    return True
-        patience = 3.0 * sf.stuck_time + sf.yield_pause
-        if loop and self.time - self._turned[i] > patience:  # turn round: the cycle backwards
-            cycle = cycle[::-1]
-            self._turned[i] = self.time
-        detour = router.route(pos, cycle[0], blocks, detour=3.0)
-        if detour is None:
-            detour = router.route(pos, cycle[0])
-        return self._take_detour(i, detour, cycle, loop)
-
-    def _take_detour(self, i, detour, cycle, loop) -> bool:
-        """Person ``i`` walks ``detour`` (ending at ``cycle[0]``) and then the rest of ``cycle``."""
-        if detour is None:
-            return False
-        new = np.concatenate([detour[:-1], cycle])
-        self._set_route(i, new, 1, len(detour) - 1 if loop else 0)
-        return True
+        """The people's :class:`~.people.router.PeopleRouter` for this map (built on first use)."""
+        return self.crowd.router
 
     # ----------------------------------------------------------------- sensing
     def lidar(self, angles: np.ndarray, range_min: float = 0.12, range_max: float = 8.0) -> np.ndarray:
@@ -900,8 +626,8 @@ class World:
             self.bins.start,
             self.bins.items,
             self.bins.geom,
-            self._hs,
-            HS_R,
+            self.crowd.hs,
+            people_model.HS_R,
         )
 
     def lidar_reference(
@@ -929,7 +655,7 @@ class World:
 
     def nearest_human_distance(self) -> float:
         """Distance (m) from the robot's surface to the nearest person's surface (``inf`` if none)."""
-        hs = self._hs
+        hs = self.crowd.hs
         if hs.shape[0] == 0:
             return math.inf
         x, y, _ = self._pose

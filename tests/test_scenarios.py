@@ -17,6 +17,7 @@ import pytest
 from scipy import ndimage
 
 from astarlab.envs import scenarios as S
+from astarlab.envs.people import spawn
 from astarlab.planners import OccupancyGrid, astar, geodesic_distance, line_of_sight, path_metrics, plan
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -266,7 +267,7 @@ def test_people_routes_keep_the_clearance_the_map_allows(lab):
         clear = dist[cells[:, 0], cells[:, 1]].min()
         want = min(_bottleneck(lab, dist, a, b), 0.25 + 0.3)
         assert clear >= want - 0.05, (a, b, clear, want)
-        hm = S._human_map(lab, 0.25)
+        hm = spawn.human_map(lab, 0.25)
         plain = plan(hm.grid, router.cells[ia], router.cells[ib], method="improved").points
         c2 = lab.world_to_cell(_dense(np.asarray(plain)))
         hugging += dist[c2[:, 0], c2[:, 1]].min() < want - 0.05
@@ -296,7 +297,7 @@ def test_people_routes_take_doors_in_the_middle(lab, y, door):
 def test_crossing_people_cross_the_robot_route():
     """A "crossing" person's route crosses the robot's shortest route (sampled check)."""
     sc = _scen("lab", 4, num_humans=4, human_behaviour="crossing")
-    g = S._human_map(sc.grid, 0.25).grid
+    g = spawn.human_map(sc.grid, 0.25).grid
     a, b = g.world_to_cell(sc.start[:2]), g.world_to_cell(sc.goal)
     robot = plan(g, a, b, method="improved").points
     assert len(robot) >= 2

@@ -195,6 +195,20 @@ def _contact_free(x, y, rr, travel, margin, rects, bin_start, bin_items, geom, h
     return True
 
 
+def _check_arguments(grid, positive: dict, integers: dict) -> None:
+    """Raise unless ``grid`` looks like an OccupancyGrid, the ``positive`` values are positive
+    finite numbers and the ``integers`` positive integers."""
+    for name in ("occupied", "resolution", "origin"):
+        if not hasattr(grid, name):
+            raise TypeError(f"grid must be an OccupancyGrid (missing attribute {name!r}), got {type(grid)}")
+    for name, val in positive.items():
+        if not (isinstance(val, (int, float, np.floating, np.integer)) and math.isfinite(val) and val > 0):
+            raise ValueError(f"{name} must be a positive finite number, got {val!r}")
+    for name, val in integers.items():
+        if not isinstance(val, (int, np.integer)) or val < 1:
+            raise ValueError(f"{name} must be a positive integer, got {val!r}")
+
+
 # ------------------------------------------------------------------- the world
 class World:
     """The pymunk lab world (see the module docstring).
@@ -237,29 +251,20 @@ class World:
         boundary_thickness: float = 0.5,
         always_velocity_func: bool = False,
     ):
-        for name in ("occupied", "resolution", "origin"):
-            if not hasattr(grid, name):
-                raise TypeError(
-                    f"grid must be an OccupancyGrid (missing attribute {name!r}), got {type(grid)}"
-                )
-        positive = {
-            "robot_radius": robot_radius,
-            "dt": dt,
-            "v_max": v_max,
-            "w_max": w_max,
-            "a_max": a_max,
-            "alpha_max": alpha_max,
-            "human_radius": human_radius,
-            "boundary_thickness": boundary_thickness,
-        }
-        for name, val in positive.items():
-            if not (
-                isinstance(val, (int, float, np.floating, np.integer)) and math.isfinite(val) and val > 0
-            ):
-                raise ValueError(f"{name} must be a positive finite number, got {val!r}")
-        for name, val in (("substeps", substeps), ("human_substeps", human_substeps)):
-            if not isinstance(val, (int, np.integer)) or val < 1:
-                raise ValueError(f"{name} must be a positive integer, got {val!r}")
+        _check_arguments(
+            grid,
+            {
+                "robot_radius": robot_radius,
+                "dt": dt,
+                "v_max": v_max,
+                "w_max": w_max,
+                "a_max": a_max,
+                "alpha_max": alpha_max,
+                "human_radius": human_radius,
+                "boundary_thickness": boundary_thickness,
+            },
+            {"substeps": substeps, "human_substeps": human_substeps},
+        )
         self.grid = grid
         self.robot_radius = float(robot_radius)
         self.dt = float(dt)
@@ -274,34 +279,8 @@ class World:
         self.social_force.validate()
         self._sf_params = self.social_force.packed(self.humans_react_to_robot)
 
-        # static geometry: merged cells + boundary
-        occ = np.asarray(grid.occupied, dtype=bool)
-        res = float(grid.resolution)
-        ox, oy = (float(v) for v in grid.origin)
-        cells = merge_rectangles(occ)
-        self.cell_rects = cells
-        rects = np.empty((cells.shape[0], 4))
-        rects[:, 0] = ox + cells[:, 1] * res
-        rects[:, 1] = oy + cells[:, 0] * res
-        rects[:, 2] = ox + (cells[:, 3] + 1) * res
-        rects[:, 3] = oy + (cells[:, 2] + 1) * res
-        x0, y0 = ox, oy
-        x1, y1 = ox + occ.shape[1] * res, oy + occ.shape[0] * res
-        self.extent = (x0, x1, y0, y1)
-        t = float(boundary_thickness)
-        boundary = np.array(
-            [
-                [x0 - t, y0 - t, x1 + t, y0],  # bottom
-                [x0 - t, y1, x1 + t, y1 + t],  # top
-                [x0 - t, y0, x0, y1],  # left
-                [x1, y0, x1 + t, y1],  # right
-            ]
-        )
-        self.obstacle_rects = rects
-        self.rects = np.ascontiguousarray(np.vstack([rects, boundary]))
-        if bin_size is None:
-            bin_size = max(0.5, 4.0 * res)
-        self.bins = build_bins(self.rects, (x0 - t, y0 - t, x1 + t, y1 + t), bin_size)
+        self._build_static(grid, float(boundary_thickness), bin_size)
+        x0, x1, y0, y1 = self.extent
 
         # dynamic state (filled by reset)
         self._v = 0.0
@@ -325,6 +304,35 @@ class World:
         self.robot_body = None
         self.robot_shape = None
         self.human_bodies = []
+
+    def _build_static(self, grid, t: float, bin_size: float | None) -> None:
+        """The static geometry: merged occupied cells + a boundary of thickness ``t``, binned."""
+        occ = np.asarray(grid.occupied, dtype=bool)
+        res = float(grid.resolution)
+        ox, oy = (float(v) for v in grid.origin)
+        cells = merge_rectangles(occ)
+        self.cell_rects = cells
+        rects = np.empty((cells.shape[0], 4))
+        rects[:, 0] = ox + cells[:, 1] * res
+        rects[:, 1] = oy + cells[:, 0] * res
+        rects[:, 2] = ox + (cells[:, 3] + 1) * res
+        rects[:, 3] = oy + (cells[:, 2] + 1) * res
+        x0, y0 = ox, oy
+        x1, y1 = ox + occ.shape[1] * res, oy + occ.shape[0] * res
+        self.extent = (x0, x1, y0, y1)
+        boundary = np.array(
+            [
+                [x0 - t, y0 - t, x1 + t, y0],  # bottom
+                [x0 - t, y1, x1 + t, y1 + t],  # top
+                [x0 - t, y0, x0, y1],  # left
+                [x1, y0, x1 + t, y1],  # right
+            ]
+        )
+        self.obstacle_rects = rects
+        self.rects = np.ascontiguousarray(np.vstack([rects, boundary]))
+        if bin_size is None:
+            bin_size = max(0.5, 4.0 * res)
+        self.bins = build_bins(self.rects, (x0 - t, y0 - t, x1 + t, y1 + t), bin_size)
 
     # ------------------------------------------------------------ public state
     @property
@@ -517,6 +525,60 @@ class World:
         th_mid = get_angle(body) + 0.5 * self._w * dt
         self._vxy = (self._v * math.cos(th_mid), self._v * math.sin(th_mid))
 
+        motion, nfin = self._move_people(dt)
+        body.angular_velocity = self._w
+        h = dt / self.substeps
+        step = self.space.step
+
+        # Fast path: when no contact is possible during this step, the velocity callback
+        # would only rewrite the same velocity after the first substep, so the velocity is
+        # written directly at that point instead (same trajectory, no Python callback per
+        # substep). Near walls or people every substep runs the velocity_func.
+        free = not self.always_velocity_func and self._no_contact_possible(body, motion, dt)
+        if free:
+            if self._vf_on:
+                body.velocity_func = pymunk.Body.update_velocity
+                self._vf_on = False
+            step(h)
+            set_velocity(body, self._vxy)
+            for _ in range(self.substeps - 1):
+                step(h)
+        else:
+            if not self._vf_on:
+                body.velocity_func = self._robot_velocity_func
+                self._vf_on = True
+            for _ in range(self.substeps):
+                step(h)
+        self.steps += 1
+        self.time = self.steps * dt
+        self._update_pose()
+        if nfin:
+            self.crowd.renew_routes(self.time, self._pose, self.rng, self.route_fn)
+
+    def _no_contact_possible(self, body, motion, dt: float) -> bool:
+        """:func:`_contact_free` for this step (robot travel: the larger of its speed and the command's)."""
+        vb = get_velocity(body)
+        travel = max(math.hypot(vb.x, vb.y), abs(self._v)) * dt
+        x, y, _ = self._pose
+        return _contact_free(
+            x,
+            y,
+            self.robot_radius,
+            travel,
+            _CONTACT_MARGIN,
+            self.rects,
+            self.bins.start,
+            self.bins.items,
+            self.bins.geom,
+            self.crowd.hs,
+            motion,
+            dt,
+            people_model.HS_R,
+        )
+
+    def _move_people(self, dt: float):
+        """Advance the people by ``dt`` (social force) and give their kinematic bodies the
+        step's mean velocity; ``(motion, events)`` of :func:`~.people.model.social_force_step`."""
         nfin = 0
         motion = self._no_motion
         if self.human_bodies:
@@ -541,53 +603,7 @@ class World:
             # the old to the new position (to rounding, ~1e-15 m) while the robot meets them.
             for hb, (_, _, vx, vy) in zip(self.human_bodies, motion.tolist()):
                 set_velocity(hb, (vx, vy))
-        body.angular_velocity = self._w
-        h = dt / self.substeps
-        step = self.space.step
-
-        # Fast path: when no contact is possible during this step, the velocity callback
-        # would only rewrite the same velocity after the first substep, so the velocity is
-        # written directly at that point instead (same trajectory, no Python callback per
-        # substep). Near walls or people every substep runs the velocity_func.
-        free = False
-        if not self.always_velocity_func:
-            vb = get_velocity(body)
-            travel = max(math.hypot(vb.x, vb.y), abs(self._v)) * dt
-            x, y, _ = self._pose
-            free = _contact_free(
-                x,
-                y,
-                self.robot_radius,
-                travel,
-                _CONTACT_MARGIN,
-                self.rects,
-                self.bins.start,
-                self.bins.items,
-                self.bins.geom,
-                self.crowd.hs,
-                motion,
-                dt,
-                people_model.HS_R,
-            )
-        if free:
-            if self._vf_on:
-                body.velocity_func = pymunk.Body.update_velocity
-                self._vf_on = False
-            step(h)
-            set_velocity(body, self._vxy)
-            for _ in range(self.substeps - 1):
-                step(h)
-        else:
-            if not self._vf_on:
-                body.velocity_func = self._robot_velocity_func
-                self._vf_on = True
-            for _ in range(self.substeps):
-                step(h)
-        self.steps += 1
-        self.time = self.steps * dt
-        self._update_pose()
-        if nfin:
-            self.crowd.renew_routes(self.time, self._pose, self.rng, self.route_fn)
+        return motion, nfin
 
     @property
     def router(self):

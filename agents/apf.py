@@ -55,6 +55,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..planners.checks import check_number
 from ..planners.geometry import wrap_angle
 from .base import Agent
 
@@ -96,8 +97,7 @@ class APFAgent(Agent):
         for key, val in p.items():
             if key in ("escape", "seed"):
                 continue
-            if not isinstance(val, (int, float)) or not math.isfinite(val) or val < 0:
-                raise ValueError(f"parameter {key} must be a finite number >= 0, got {val!r}")
+            check_number(f"parameter {key}", val, minimum=0)
         if p["rho_0"] <= 0 or p["d_star"] <= 0 or int(p["sectors"]) < 1:
             raise ValueError("rho_0 and d_star must be > 0 and sectors >= 1")
         self.mode = "descend"

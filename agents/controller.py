@@ -57,6 +57,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit
 
+from ..planners.checks import check_number
 from ..planners.geometry import wrap_angle
 
 __all__ = ["RPPParams", "RegulatedPurePursuit", "chord_clearance", "field_at", "point_at"]
@@ -99,13 +100,7 @@ class RPPParams:
                 if not isinstance(val, (bool, np.bool_)):
                     raise ValueError(f"RPP parameter {f.name} must be a bool, got {val!r}")
                 continue
-            try:
-                val = float(val)
-            except (TypeError, ValueError):
-                raise ValueError(f"RPP parameter {f.name} must be a number, got {val!r}") from None
-            if not math.isfinite(val) or val < 0:
-                raise ValueError(f"RPP parameter {f.name} must be finite and >= 0, got {val!r}")
-            setattr(self, f.name, val)
+            setattr(self, f.name, check_number(f"RPP parameter {f.name}", val, minimum=0))
         if self.desired_linear_vel <= 0 or self.max_angular_vel <= 0:
             raise ValueError("desired_linear_vel and max_angular_vel must be > 0")
         if not self.min_lookahead_dist <= self.max_lookahead_dist:

@@ -115,6 +115,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..planners.checks import check_number
 from .base import Agent
 from .collision_monitor import DEFAULTS as MONITOR_DEFAULTS
 from .collision_monitor import CollisionMonitor
@@ -201,9 +202,7 @@ class PlannerAgent(RoutePlanning, Agent):
                     "detour_allowance", "commit_time", "accept_any_after", "standing_accept_after",
                     "vertex_xy_tolerance", "vertex_yaw_tolerance", "angular_dist_threshold",
                     "collinear_tolerance", "clearance_tolerance"):
-            val = p[key]
-            if not isinstance(val, (int, float)) or not math.isfinite(val) or val < 0:
-                raise ValueError(f"parameter {key} must be a finite number >= 0, got {val!r}")
+            check_number(f"parameter {key}", p[key], minimum=0)
         if p["plan_kwargs"] is not None and not isinstance(p["plan_kwargs"], dict):
             raise ValueError(f"plan_kwargs must be a dict or None, got {p['plan_kwargs']!r}")
         rpp = {k: p[k] for k in _RPP_DEFAULTS}

@@ -38,6 +38,7 @@ import math
 
 import numpy as np
 
+from ..planners.checks import check_number
 from ..planners.geometry import wrap_angle
 from .controller import RegulatedPurePursuit, RPPParams
 
@@ -114,8 +115,7 @@ class StopAndTurn(RegulatedPurePursuit):
                           ("vertex_yaw_tolerance", vertex_yaw_tolerance),
                           ("angular_dist_threshold", angular_dist_threshold),
                           ("collinear_tolerance", collinear_tolerance), ("stop_speed", stop_speed)):
-            if not isinstance(val, (int, float)) or not math.isfinite(val) or val < 0:
-                raise ValueError(f"stop-and-turn parameter {name} must be a finite number >= 0, got {val!r}")
+            check_number(f"stop-and-turn parameter {name}", val, minimum=0)
         self.set_limits(max_linear_accel, max_angular_accel)
         self.vertex_xy_tolerance = float(vertex_xy_tolerance)
         self.vertex_yaw_tolerance = float(vertex_yaw_tolerance)

@@ -86,26 +86,16 @@ def default_config() -> dict:
     }
 
 
-def _is_num(v) -> bool:
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
-
-
 def validate_config(cfg: dict) -> None:
     """Raise ``ValueError`` naming the first bad config value."""
+    # imported here: importing astarlab.planners loads numba, and ``import astarlab.envs`` stays cheap
+    from ..planners.checks import check_number
 
-    def num(key, lo=None, lo_open=False, allow_none=False):
-        v = cfg[key]
-        if v is None and allow_none:
-            return
-        if not _is_num(v) or not math.isfinite(float(v)):
-            raise ValueError(f"config {key!r} must be a finite number, got {v!r}")
-        if lo is not None and (float(v) < lo or (lo_open and float(v) == lo)):
-            raise ValueError(f"config {key!r} must be {'>' if lo_open else '>='} {lo}, got {v!r}")
+    def num(key, lo=None, lo_open=False):
+        check_number(f"config {key!r}", cfg[key], minimum=lo, strict=lo_open)
 
     def integer(key, lo):
-        v = cfg[key]
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
-            raise ValueError(f"config {key!r} must be an integer >= {lo}, got {v!r}")
+        check_number(f"config {key!r}", cfg[key], minimum=lo, integer=True)
 
     integer("lidar_beams", 1)
     integer("num_humans", 0)

@@ -79,6 +79,8 @@ def test_wheel_holds_the_package_and_its_data(wheel_site):
         "astarlab/evaluation/paper.py",
         "astarlab/paper_published.json",
         "astarlab/envs/physics.py",
+        "astarlab/envs/people/__init__.py",
+        "astarlab/envs/people/model.py",
     ):
         assert required in names, required
     assert not any(n.startswith(("tests/", "astarlab/tests/", "benchmarks/", "scripts/", "astarlab/scripts/"))
@@ -122,3 +124,15 @@ def test_pymunk_pin_matches_the_adapters_supported_range():
     (pin,) = [d for d in deps if d.startswith("pymunk")]
     (lo_major, lo_minor), (hi_major, hi_minor) = physics.SUPPORTED
     assert pin == f"pymunk>={lo_major}.{lo_minor},<{hi_major}", (pin, physics.SUPPORTED)
+
+
+def test_every_code_folder_is_a_listed_package():
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = set()
+    for top in ("planners", "envs", "agents", "evaluation"):
+        for init in (ROOT / top).rglob("__init__.py"):
+            rel = init.parent.relative_to(ROOT)
+            found.add(".".join(["astarlab", *rel.parts]))
+    assert found <= listed, f"add to pyproject.toml [tool.setuptools] packages: {sorted(found - listed)}"

@@ -9,6 +9,7 @@ on five routes), the safety-margin sweep and the dynamic-person table. The runs 
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from pathlib import Path
@@ -46,10 +47,16 @@ TRACKER_NAMES = {"stop_and_turn": "stop-and-turn (the paper's motion)",
 PUBLISHED_FILE = Path(__file__).resolve().parents[1] / "paper_published.json"
 
 
+@functools.cache
+def _published_text() -> str:
+    return PUBLISHED_FILE.read_text()
+
+
 def published() -> dict:
     """The paper's published numbers (``paper_published.json``, shipped with the package; its
-    ``provenance`` key says where they come from)."""
-    return json.loads(PUBLISHED_FILE.read_text())
+    ``provenance`` key says where they come from). The file is read once; each call returns a
+    fresh dict."""
+    return json.loads(_published_text())
 
 
 PAPER_DEFINITIONS = f"""\
@@ -109,7 +116,7 @@ def pct(v) -> str:
 
 
 def _layers_of(grid, cells):
-    """``[(label suffix, cells)]`` of the loop-optimization layers of a cell path (at least one)."""
+    """The loop-optimization layers of a cell path (``loop_optimize``; at least one), as arrays."""
     from astarlab.planners import loop_optimize
 
     return [np.asarray(c) for c in loop_optimize(grid, cells)]
@@ -255,11 +262,10 @@ def run_label(name: str, tracker: str, margin: float | None = None, default_marg
     return name + (":" + ",".join(params) if params else "")
 
 
-def _t2_planned(grid, start, goal, inflation: float) -> dict:
-    """Planned-path metrics of one Table 2 pair on the agents' planning map."""
+def _t2_planned(inflated, start, goal) -> dict:
+    """Planned-path metrics of one Table 2 pair on the agents' planning map ``inflated``."""
     from astarlab.planners import path_metrics, plan
 
-    inflated = grid.inflate(inflation)
     sc, gc = (tuple(int(v) for v in inflated.world_to_cell(q)) for q in (start, goal))
     a = plan(inflated, sc, gc, method="astar")
     imp = plan(inflated, sc, gc, method="improved")
@@ -268,7 +274,7 @@ def _t2_planned(grid, start, goal, inflation: float) -> dict:
     pa, pi = path_metrics(a.points), path_metrics(imp.points)
     return {"plan_len_astar": pa["length"], "plan_len_improved": pi["length"],
             "plan_infl_astar": pa["inflection_points"], "plan_infl_improved": pi["inflection_points"],
-            "plan_opt": _optimum(inflated, sc, gc), "iterations": len(imp.layers)}  # fmt: skip
+            "iterations": len(imp.layers)}  # fmt: skip
 
 
 def _compare_rows(pairs_, metrics, paper_rows, base: str, new: str) -> list[dict]:
@@ -316,12 +322,13 @@ def paper_table2(results, grid, pairs, inflation: float, tracker: str = "stop_an
     by = {(r["agent"], r["episode"]): r for r, _ in results if r["scenario"] == "lab"}
     pub = {row["pair"]: row for row in published()["table2"]}
     triples, paper_rows, planned = [], [], []
+    inflated = grid.inflate(inflation)  # the agents' planning map
     for p in pairs:
         a, b = dict(by[(run_label("astar", tracker), p)]), dict(by[(run_label("improved_astar", tracker), p)])
         for r in (a, b):
             r["time_to_goal_s"] = r["time_to_goal_s"] if r["success"] else None
         start, goal = TABLE2_PAIRS[p]
-        pl = _t2_planned(grid, start, goal, inflation)
+        pl = _t2_planned(inflated, start, goal)
         b = {**b, "iterations": pl.get("iterations")}
         triples.append((f"{p + 1}: ({start[0]:.2f}, {start[1]:.2f}) -> ({goal[0]:.2f}, {goal[1]:.2f})", a, b))
         paper_rows.append(pub.get(p + 1))

@@ -436,6 +436,18 @@ class RegulatedPurePursuit:
         if arc_blocked or rotate or (p.use_rotate_to_heading and abs(angle) > p.rotate_to_heading_min_angle):
             return 0.0, self._rotate(angle, w_cur, dt)
         kappa = 2.0 * yr / d2
+        v = self._regulated_speed(kappa_nom, obstacle_distance)
+        w = v * kappa
+        if abs(w) > p.max_angular_vel:
+            v *= p.max_angular_vel / abs(w)
+            w = math.copysign(p.max_angular_vel, w)
+        return v, w
+
+    def _regulated_speed(self, kappa_nom: float, obstacle_distance: float) -> float:
+        """Nav2 RPP's linear-velocity regulation: the desired speed scaled down on tight
+        curvature (``regulated_linear_scaling_min_radius``), near obstacles (cost scaling,
+        floored at ``regulated_linear_scaling_min_speed``) and on the approach to the goal."""
+        p = self.p
         v = p.desired_linear_vel
         v_curv = v
         v_cost = v
@@ -451,12 +463,7 @@ class RegulatedPurePursuit:
         if p.approach_velocity_scaling_dist > 0 and rem < p.approach_velocity_scaling_dist:
             v_app = max(v * rem / p.approach_velocity_scaling_dist, p.min_approach_linear_velocity)
             v = min(v, v_app)
-        v = min(v, p.desired_linear_vel)
-        w = v * kappa
-        if abs(w) > p.max_angular_vel:
-            v *= p.max_angular_vel / abs(w)
-            w = math.copysign(p.max_angular_vel, w)
-        return v, w
+        return min(v, p.desired_linear_vel)
 
     def clearance_at(self, x: float, y: float) -> float:
         """The static clearance field at a world point (``inf`` without a field)."""

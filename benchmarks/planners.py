@@ -84,9 +84,7 @@ def bench_movingai(args) -> list[dict]:
     import pyastar2d
 
     try:
-        from pathfinding.core.diagonal_movement import DiagonalMovement
         from pathfinding.core.grid import Grid as PFGrid
-        from pathfinding.finder.a_star import AStarFinder
     except ImportError:  # pragma: no cover
         PFGrid = None
     names = args.maps or sorted(p.name[:-4] for p in DATA.glob("*.map"))
@@ -103,61 +101,13 @@ def bench_movingai(args) -> list[dict]:
         step = max(1, len(scen) // args.per_map)
         probs = scen[::step][: args.per_map]
         tol = 0.005 if name == "AcrosstheCape" else 1e-6
-        weights = np.where(grid.occupied, np.inf, 1.0).astype(np.float32)
-        t = {"oct": [], "euc": [], "jps": [], "pya": []}
-        exact, pya_ok = 0, 0
-        exp_oct = []
-        for sx, sy, gx, gy, opt in probs:
-            s, g = (sy, sx), (gy, gx)
-            calls = (
-                ("oct", lambda s=s, g=g, grid=grid: astar(grid, s, g, heuristic="octile")),
-                ("euc", lambda s=s, g=g, grid=grid: astar(grid, s, g)),
-                ("jps", lambda s=s, g=g, grid=grid: astar(grid, s, g, heuristic="octile", jump_points=True)),
-                ("pya", lambda s=s, g=g, w=weights: pyastar2d.astar_path(w, s, g, allow_diagonal=True)),
-            )
-            for key, fn in calls:
-                dt, out = best_of(fn, args.repeats)
-                t[key].append(dt)
-                if key == "pya":
-                    pya_ok += out is not None and abs(octile_cost(out) - opt) <= tol
-                else:
-                    exact += abs(out.length - opt) <= tol
-                    if key == "oct":
-                        exp_oct.append(out.expansions)
+        t, exact, pya_ok, exp_oct = _time_problems(pyastar2d, grid, probs, tol, args.repeats)
         med = {k: statistics.median(v) for k, v in t.items()}
         pf_med = ours_pf = math.nan
         n_pf = 0
         if PFGrid is not None and args.pf_per_map > 0 and grid.occupied.size <= args.pf_max_cells:
-            pfg = PFGrid(matrix=(~grid.occupied).astype(np.int8))
-            finder = AStarFinder(diagonal_movement=DiagonalMovement.only_when_no_obstacle,
-                                 time_limit=math.inf, max_runs=math.inf)
-            idx = np.unique(np.linspace(0.1, 0.5, args.pf_per_map) * (len(probs) - 1)).round().astype(int)
-            t_pf, t_sub = [], []
-            for i in idx:
-                sx, sy, gx, gy, opt = probs[i]
-                t0 = time.perf_counter()
-                path, _ = finder.find_path(pfg.node(sx, sy), pfg.node(gx, gy), pfg)  # (x, y) order
-                t_pf.append(time.perf_counter() - t0)
-                assert abs(octile_cost([(n.y, n.x) for n in path]) - opt) <= tol
-                t_sub.append(t["oct"][i])
-            n_pf = len(idx)
-            pf_med = statistics.median(t_pf)
-            ours_pf = statistics.median(t_sub) / pf_med
-            del pfg
-        # the nodes ANY A* with the (consistent) octile heuristic must expand on this exact graph:
-        # those with g*(n) + h(n) < C* (Dechter & Pearl); counted with a full Dijkstra from the start
-        must, budget = [], []
-        n_sub = min(len(probs), args.must_per_map)
-        sub = np.unique(np.linspace(0, len(probs) - 1, n_sub).round().astype(int)) if n_sub > 0 else []
-        for i in sub:
-            sx, sy, gx, gy, opt = probs[i]
-            gstar = geodesic_distance(grid, (sy, sx))
-            rr, cc = np.indices(gstar.shape)
-            dr, dc = np.abs(rr - gy), np.abs(cc - gx)
-            hh = np.maximum(dr, dc) + (SQRT2 - 1.0) * np.minimum(dr, dc)
-            m = int(np.count_nonzero(gstar + hh < opt - 1e-6))
-            must.append(m)
-            budget.append(t["pya"][i] / max(m, 1))
+            pf_med, ours_pf, n_pf = _bench_pathfinding(grid, probs, t, tol, args.pf_per_map)
+        must, budget = _must_expand(grid, probs, t, args.must_per_map)
         row = dict(name=name, size=f"{grid.width}x{grid.height}", n=len(probs), **med,
                    exp=statistics.median(exp_oct),
                    ns_exp=statistics.median([a / b for a, b in zip(t["oct"], exp_oct)]) * 1e9,
@@ -171,6 +121,80 @@ def bench_movingai(args) -> list[dict]:
               f"{med['jps'] * 1e3:>8.3f} {med['pya'] * 1e3:>9.3f} {med['oct'] / med['pya']:>6.2f} "
               f"{med['jps'] / med['pya']:>7.2f} {row['exact']:>6.1%} {row['pya_ok']:>6.1%} {pf_txt}",
               flush=True)
+    _print_movingai_summary(args, rows)
+    return rows
+
+
+def _time_problems(pyastar2d, grid, probs, tol, repeats):
+    """Best-of-``repeats`` times of our three A* variants and pyastar2d on every problem; returns
+    ``(times per variant, exact lengths, optimal pyastar2d paths, octile A* expansions)``."""
+    weights = np.where(grid.occupied, np.inf, 1.0).astype(np.float32)
+    t = {"oct": [], "euc": [], "jps": [], "pya": []}
+    exact, pya_ok = 0, 0
+    exp_oct = []
+    for sx, sy, gx, gy, opt in probs:
+        s, g = (sy, sx), (gy, gx)
+        calls = (
+            ("oct", lambda s=s, g=g, grid=grid: astar(grid, s, g, heuristic="octile")),
+            ("euc", lambda s=s, g=g, grid=grid: astar(grid, s, g)),
+            ("jps", lambda s=s, g=g, grid=grid: astar(grid, s, g, heuristic="octile", jump_points=True)),
+            ("pya", lambda s=s, g=g, w=weights: pyastar2d.astar_path(w, s, g, allow_diagonal=True)),
+        )
+        for key, fn in calls:
+            dt, out = best_of(fn, repeats)
+            t[key].append(dt)
+            if key == "pya":
+                pya_ok += out is not None and abs(octile_cost(out) - opt) <= tol
+            else:
+                exact += abs(out.length - opt) <= tol
+                if key == "oct":
+                    exp_oct.append(out.expansions)
+    return t, exact, pya_ok, exp_oct
+
+
+def _bench_pathfinding(grid, probs, t, tol, pf_per_map):
+    """python-pathfinding on short-to-median problems: ``(its median time, our octile A* / it, n)``."""
+    from pathfinding.core.diagonal_movement import DiagonalMovement
+    from pathfinding.core.grid import Grid as PFGrid
+    from pathfinding.finder.a_star import AStarFinder
+
+    pfg = PFGrid(matrix=(~grid.occupied).astype(np.int8))
+    finder = AStarFinder(diagonal_movement=DiagonalMovement.only_when_no_obstacle,
+                         time_limit=math.inf, max_runs=math.inf)
+    idx = np.unique(np.linspace(0.1, 0.5, pf_per_map) * (len(probs) - 1)).round().astype(int)
+    t_pf, t_sub = [], []
+    for i in idx:
+        sx, sy, gx, gy, opt = probs[i]
+        t0 = time.perf_counter()
+        path, _ = finder.find_path(pfg.node(sx, sy), pfg.node(gx, gy), pfg)  # (x, y) order
+        t_pf.append(time.perf_counter() - t0)
+        assert abs(octile_cost([(n.y, n.x) for n in path]) - opt) <= tol
+        t_sub.append(t["oct"][i])
+    n_pf = len(idx)
+    pf_med = statistics.median(t_pf)
+    ours_pf = statistics.median(t_sub) / pf_med
+    return pf_med, ours_pf, n_pf
+
+
+def _must_expand(grid, probs, t, must_per_map):
+    # the nodes ANY A* with the (consistent) octile heuristic must expand on this exact graph:
+    # those with g*(n) + h(n) < C* (Dechter & Pearl); counted with a full Dijkstra from the start
+    must, budget = [], []
+    n_sub = min(len(probs), must_per_map)
+    sub = np.unique(np.linspace(0, len(probs) - 1, n_sub).round().astype(int)) if n_sub > 0 else []
+    for i in sub:
+        sx, sy, gx, gy, opt = probs[i]
+        gstar = geodesic_distance(grid, (sy, sx))
+        rr, cc = np.indices(gstar.shape)
+        dr, dc = np.abs(rr - gy), np.abs(cc - gx)
+        hh = np.maximum(dr, dc) + (SQRT2 - 1.0) * np.minimum(dr, dc)
+        m = int(np.count_nonzero(gstar + hh < opt - 1e-6))
+        must.append(m)
+        budget.append(t["pya"][i] / max(m, 1))
+    return must, budget
+
+
+def _print_movingai_summary(args, rows) -> None:
     print("exact: share of our lengths (A*, A*-euc, JPS) equal to the .scen optimum; pya ok: pyastar2d paths "
           "of optimal length under sqrt(2) diagonals;\npf: python-pathfinding on "
           f"{args.pf_per_map} short-to-median problems of maps with <= {args.pf_max_cells} cells "
@@ -192,7 +216,6 @@ def bench_movingai(args) -> list[dict]:
               f" (worst {worst['name']} {worst['oct'] / worst['pya']:.2f}); JPS "
               f"{met_j} (worst "
               f"{max(r['jps'] / r['pya'] for r in rows):.2f})")
-    return rows
 
 
 def rect_grid(seed: int = 0, fill: float = 0.20) -> OccupancyGrid:
@@ -214,14 +237,14 @@ FIRST_PLAN = textwrap.dedent("""
     t0 = time.perf_counter()
     import numpy as np
     from astarlab.planners import OccupancyGrid, plan
-    from astarlab.planners import _kernels
+    from astarlab.planners import _kernels_los
     t1 = time.perf_counter()
     occ = np.zeros((400, 280), bool)
     occ[100:300, 60:200] = True
     grid = OccupancyGrid.from_array(occ, resolution=0.025, origin=(-2.4, -4.6))
     t2 = time.perf_counter()
     if sys.argv[1] == "floor":  # any first numba call pays the compiler-context set-up
-        _kernels.polyline_length(np.zeros(2, np.int64), np.zeros(2, np.int64))
+        _kernels_los.polyline_length(np.zeros(2, np.int64), np.zeros(2, np.int64))
     t3 = time.perf_counter()
     res = plan(grid, (0, 0), (399, 279), method="improved")
     t4 = time.perf_counter()

@@ -14,9 +14,12 @@ Public API (names fixed):
 * :func:`geodesic_distance` -- 8-connected distance-to-goal field (reward shaping, SPL).
 * :func:`any_angle_shortest_path` / :func:`any_angle_shortest_path_world` -- the exact
   any-angle shortest path (visibility graph of convex corners), the yardstick for the others.
+* :func:`costmap_astar` / :func:`walk_distance` -- A* on a per-cell cost map (with a cost
+  limit) and the walking-distance field (with a distance limit); the people router's searches.
 """
 
 from .anyangle import AnyAngleResult, any_angle_shortest_path, any_angle_shortest_path_world
+from .costmap import costmap_astar, walk_distance
 from .grid import GridFormatError, OccupancyGrid
 from .search import (
     PlanResult,
@@ -38,6 +41,7 @@ __all__ = [
     "any_angle_shortest_path",
     "any_angle_shortest_path_world",
     "astar",
+    "costmap_astar",
     "geodesic_distance",
     "line_of_sight",
     "loop_optimize",
@@ -45,4 +49,5 @@ __all__ = [
     "plan",
     "plan_world",
     "theta_star",
+    "walk_distance",
 ]

@@ -1,7 +1,8 @@
 """Compiled kernels behind :mod:`astarlab.planners.anyangle` (private).
 
-Self-contained on purpose (no helper is imported from :mod:`._kernels`), so numba's
-on-disk cache (``cache=True``) cannot hold a stale copy of a helper changed elsewhere.
+Self-contained except for the two binary-heap helpers of :mod:`._kernels_heap`: numba's
+on-disk cache (``cache=True``) watches only this file, so after editing those helpers clear the
+cache as that module's docstring says.
 
 Conventions:
 
@@ -23,8 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ._kernels import heap_pop as _hpop  # the binary heap of the grid searches (float keys here)
-from ._kernels import heap_push as _hpush
+from ._kernels_heap import heap_pop as _hpop  # the binary heap of the grid searches (float keys here)
+from ._kernels_heap import heap_push as _hpush
 
 STATUS_NOT_FOUND = 0
 STATUS_FOUND = 1
@@ -33,6 +34,56 @@ STATUS_FOUND = 1
 @njit(inline="always")
 def _occ(occp, Wp, r, c):
     return occp[(r + 1) * Wp + c + 1] != 0
+
+
+@njit(inline="always")
+def _axis_segment_free(occp, Wp, X0, Y0, X1, Y1, DX, DY):
+    """:func:`segment_free` for an axis-parallel segment (``DX == 0`` or ``DY == 0``, not both)
+    starting at ``(X0, Y0)``: along a grid line (even coordinate) or through a row/column of cells."""
+    if DX == 0:
+        lo = min(Y0, Y1)
+        hi = max(Y0, Y1)
+        fixed = X0
+    else:
+        lo = min(X0, X1)
+        hi = max(X0, X1)
+        fixed = Y0
+    k0 = lo // 2  # first unit piece / cell along the segment
+    k1 = -((-hi) // 2) - 1  # last one
+    if fixed % 2 == 0:
+        j = fixed // 2
+        for k in range(k0, k1 + 1):
+            if DX == 0:
+                a = _occ(occp, Wp, k, j - 1)
+                b = _occ(occp, Wp, k, j)
+            else:
+                a = _occ(occp, Wp, j - 1, k)
+                b = _occ(occp, Wp, j, k)
+            if a and b:  # an edge between two occupied cells
+                return False
+        for k in range(k0 + 1, k1 + 1):  # lattice points strictly inside the segment
+            if DX == 0:
+                sw = _occ(occp, Wp, k - 1, j - 1)
+                se = _occ(occp, Wp, k - 1, j)
+                nw = _occ(occp, Wp, k, j - 1)
+                ne = _occ(occp, Wp, k, j)
+            else:
+                sw = _occ(occp, Wp, j - 1, k - 1)
+                se = _occ(occp, Wp, j - 1, k)
+                nw = _occ(occp, Wp, j, k - 1)
+                ne = _occ(occp, Wp, j, k)
+            # the pieces on both sides have a free side, so a diagonal pair is a pinch
+            if (sw and ne) or (se and nw):
+                return False
+    else:
+        j = fixed // 2
+        for k in range(k0, k1 + 1):
+            if DX == 0:
+                if _occ(occp, Wp, k, j):
+                    return False
+            elif _occ(occp, Wp, j, k):
+                return False
+    return True
 
 
 @njit(cache=True)
@@ -56,51 +107,7 @@ def segment_free(occp, Wp, X0, Y0, X1, Y1):
     if DX == 0 and DY == 0:
         return True
     if DX == 0 or DY == 0:
-        # axis-parallel: along a grid line (even coordinate) or through a row/column of cells
-        if DX == 0:
-            lo = min(Y0, Y1)
-            hi = max(Y0, Y1)
-            fixed = X0
-        else:
-            lo = min(X0, X1)
-            hi = max(X0, X1)
-            fixed = Y0
-        k0 = lo // 2  # first unit piece / cell along the segment
-        k1 = -((-hi) // 2) - 1  # last one
-        if fixed % 2 == 0:
-            j = fixed // 2
-            for k in range(k0, k1 + 1):
-                if DX == 0:
-                    a = _occ(occp, Wp, k, j - 1)
-                    b = _occ(occp, Wp, k, j)
-                else:
-                    a = _occ(occp, Wp, j - 1, k)
-                    b = _occ(occp, Wp, j, k)
-                if a and b:  # an edge between two occupied cells
-                    return False
-            for k in range(k0 + 1, k1 + 1):  # lattice points strictly inside the segment
-                if DX == 0:
-                    sw = _occ(occp, Wp, k - 1, j - 1)
-                    se = _occ(occp, Wp, k - 1, j)
-                    nw = _occ(occp, Wp, k, j - 1)
-                    ne = _occ(occp, Wp, k, j)
-                else:
-                    sw = _occ(occp, Wp, j - 1, k - 1)
-                    se = _occ(occp, Wp, j - 1, k)
-                    nw = _occ(occp, Wp, j, k - 1)
-                    ne = _occ(occp, Wp, j, k)
-                # the pieces on both sides have a free side, so a diagonal pair is a pinch
-                if (sw and ne) or (se and nw):
-                    return False
-        else:
-            j = fixed // 2
-            for k in range(k0, k1 + 1):
-                if DX == 0:
-                    if _occ(occp, Wp, k, j):
-                        return False
-                elif _occ(occp, Wp, j, k):
-                    return False
-        return True
+        return _axis_segment_free(occp, Wp, X0, Y0, X1, Y1, DX, DY)
     sx = 1 if DX > 0 else -1
     sy = 1 if DY > 0 else -1
     nx = abs(DX)
@@ -175,6 +182,10 @@ def visibility_astar(occp, Wp, X, Y, QX, QY, ub):
 
     Returns ``(status, g_goal, parent, expansions, checks)`` (``parent`` over the
     ``n + 2`` vertices, -1 for unreached; ``checks`` = segments tested).
+
+    Long on purpose: the expand and pop phases alternate in one compiled loop over one open
+    list that the expand phase may reallocate; split into helpers, the growing heap arrays and
+    the per-vertex state would have to be passed in and returned on every expansion.
     """
     n = X.shape[0] - 2
     s = n

@@ -19,8 +19,9 @@ import math
 import numba as nb
 import numpy as np
 
+from .cells import check_cell, check_grid
 from .grid import OccupancyGrid
-from .search import check_cell, check_grid, geodesic_distance
+from .metrics import geodesic_distance
 
 __all__ = ["four_connected_path", "inflection_range"]
 

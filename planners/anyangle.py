@@ -62,8 +62,9 @@ import numpy as np
 from scipy import ndimage
 
 from . import _kernels_anyangle as KA
+from .cells import check_cell, check_grid, planning_cells
 from .grid import OccupancyGrid
-from .search import PlanResult, check_cell, check_grid, planning_cells
+from .search import PlanResult
 
 __all__ = ["AnyAngleResult", "any_angle_shortest_path", "any_angle_shortest_path_world"]
 

@@ -248,64 +248,15 @@ class OccupancyGrid:
         by default; ``scale`` is thresholded the same way; ``raw`` reads pixel values
         as occupancy percent, 0..100, anything else unknown).
         """
-        import yaml
-
         if unknown not in ("occupied", "free"):
             raise ValueError(f"unknown must be 'occupied' or 'free', got {unknown!r}")
         path = Path(path)
-        text = _read_text(path)
-        try:
-            meta = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise GridFormatError(f"{path}: not valid YAML: {exc}") from exc
-        if not isinstance(meta, dict):
-            raise GridFormatError(f"{path}: expected a YAML mapping of map_server keys")
-        for key in ("image", "resolution", "origin"):
-            if key not in meta:
-                raise GridFormatError(f"{path}: missing key '{key}'")
-        if not meta["image"]:
-            raise GridFormatError(f"{path}: 'image' names no file")
-        try:
-            resolution = float(meta["resolution"])
-            origin = [float(v) for v in meta["origin"]]
-        except (TypeError, ValueError) as exc:
-            raise GridFormatError(f"{path}: resolution/origin are not numbers: {exc}") from exc
-        if len(origin) not in (2, 3):
-            raise GridFormatError(f"{path}: origin must be [x, y, yaw], got {meta['origin']!r}")
-        if not math.isfinite(resolution) or resolution <= 0:
-            raise GridFormatError(f"{path}: resolution must be positive, got {resolution}")
-        negate = int(meta.get("negate", 0))
-        if negate not in (0, 1):
-            raise GridFormatError(f"{path}: negate must be 0 or 1, got {negate}")
-        occ_t = float(meta.get("occupied_thresh", 0.65))
-        free_t = float(meta.get("free_thresh", 0.196))
-        for name, val in (("occupied_thresh", occ_t), ("free_thresh", free_t)):
-            if not 0.0 <= val <= 1.0:
-                raise GridFormatError(f"{path}: {name} must lie in [0, 1], got {val}")
-        if free_t > occ_t:
-            raise GridFormatError(f"{path}: free_thresh {free_t} exceeds occupied_thresh {occ_t}")
-        mode = str(meta.get("mode", "trinary")).lower()
-        if mode not in ("trinary", "scale", "raw"):
-            raise GridFormatError(f"{path}: unknown mode {mode!r} (trinary, scale or raw)")
-
+        meta, resolution, origin, negate, occ_t, free_t, mode = _ros_meta(path, _read_text(path))
         image_path = Path(str(meta["image"]))
         if not image_path.is_absolute():
             image_path = path.parent / image_path
         pixels, maxval = _read_image(image_path)  # top row first
-
-        if mode == "raw":
-            valid = pixels <= 100
-            occ_img = valid & (pixels > occ_t * 100.0)
-            free_img = valid & ~occ_img & (pixels < free_t * 100.0)
-            unk_img = ~(occ_img | free_img)
-        else:
-            p = pixels.astype(np.float64) / maxval
-            if not negate:
-                p = 1.0 - p
-            # Nav2 map_io.cpp: `occupied_thresh < occ` -> occupied, `occ < free_thresh` -> free.
-            occ_img = p > occ_t
-            free_img = (~occ_img) & (p < free_t)
-            unk_img = ~(occ_img | free_img)
+        occ_img, unk_img = _ros_classify(pixels, maxval, mode, negate, occ_t, free_t)
         # Image row 0 is the map's highest y: flip so that grid row 0 is the lowest.
         occ_grid = np.flipud(occ_img)
         unk_grid = np.flipud(unk_img)
@@ -479,3 +430,62 @@ def _read_image(path: Path) -> tuple[np.ndarray, int]:
     except Exception as exc:
         raise GridFormatError(f"{path}: unreadable map image ({exc})") from exc
     return arr.astype(np.int64), 255
+
+
+def _ros_meta(path: Path, text: str):
+    """The checked keys of a map_server YAML: ``(meta, resolution, origin, negate, occupied_thresh,
+    free_thresh, mode)``; ``GridFormatError`` names the file and the fault."""
+    import yaml
+
+    try:
+        meta = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise GridFormatError(f"{path}: not valid YAML: {exc}") from exc
+    if not isinstance(meta, dict):
+        raise GridFormatError(f"{path}: expected a YAML mapping of map_server keys")
+    for key in ("image", "resolution", "origin"):
+        if key not in meta:
+            raise GridFormatError(f"{path}: missing key '{key}'")
+    if not meta["image"]:
+        raise GridFormatError(f"{path}: 'image' names no file")
+    try:
+        resolution = float(meta["resolution"])
+        origin = [float(v) for v in meta["origin"]]
+    except (TypeError, ValueError) as exc:
+        raise GridFormatError(f"{path}: resolution/origin are not numbers: {exc}") from exc
+    if len(origin) not in (2, 3):
+        raise GridFormatError(f"{path}: origin must be [x, y, yaw], got {meta['origin']!r}")
+    if not math.isfinite(resolution) or resolution <= 0:
+        raise GridFormatError(f"{path}: resolution must be positive, got {resolution}")
+    negate = int(meta.get("negate", 0))
+    if negate not in (0, 1):
+        raise GridFormatError(f"{path}: negate must be 0 or 1, got {negate}")
+    occ_t = float(meta.get("occupied_thresh", 0.65))
+    free_t = float(meta.get("free_thresh", 0.196))
+    for name, val in (("occupied_thresh", occ_t), ("free_thresh", free_t)):
+        if not 0.0 <= val <= 1.0:
+            raise GridFormatError(f"{path}: {name} must lie in [0, 1], got {val}")
+    if free_t > occ_t:
+        raise GridFormatError(f"{path}: free_thresh {free_t} exceeds occupied_thresh {occ_t}")
+    mode = str(meta.get("mode", "trinary")).lower()
+    if mode not in ("trinary", "scale", "raw"):
+        raise GridFormatError(f"{path}: unknown mode {mode!r} (trinary, scale or raw)")
+    return meta, resolution, origin, negate, occ_t, free_t, mode
+
+
+def _ros_classify(pixels, maxval, mode, negate, occ_t, free_t):
+    """The occupied and unknown masks of a map_server image (top row first), as Nav2's map_io reads it."""
+    if mode == "raw":
+        valid = pixels <= 100
+        occ_img = valid & (pixels > occ_t * 100.0)
+        free_img = valid & ~occ_img & (pixels < free_t * 100.0)
+        unk_img = ~(occ_img | free_img)
+    else:
+        p = pixels.astype(np.float64) / maxval
+        if not negate:
+            p = 1.0 - p
+        # Nav2 map_io.cpp: `occupied_thresh < occ` -> occupied, `occ < free_thresh` -> free.
+        occ_img = p > occ_t
+        free_img = (~occ_img) & (p < free_t)
+        unk_img = ~(occ_img | free_img)
+    return occ_img, unk_img

@@ -15,7 +15,7 @@ in Mobile Robot Path Planning":
 * ``astar(..., jump_points=True)``: the same search space and optimal length through jump
   point search (no-corner-cutting variant, 64-cell bitset scans) -- the fast exact mode.
 
-All hot loops are compiled numba kernels (:mod:`astarlab.planners._kernels`,
+All hot loops are compiled numba kernels (:mod:`astarlab.planners._kernels_astar` and its siblings,
 ``cache=True``); the search buffers (``g``, stamps, parents, heap) are reused across calls
 through a small cache keyed by grid size, and the closed set uses generation counters, so
 a search does no work proportional to the grid area (jump point search also keeps the
@@ -28,15 +28,20 @@ The kernels hold the GIL, so concurrent calls from threads are safe but not para
 from __future__ import annotations
 
 import math
-import operator
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _kernels as K
-from .geometry import wrap_angle
+from . import _kernels_astar as KS
+from . import _kernels_heap as KH
+from . import _kernels_jps as KJ
+from . import _kernels_los as KL
+from . import _kernels_theta as KT
+from .cells import as_cells, check_cell, check_grid, flat_occupancy, planning_cells
+from .checks import check_number
 from .grid import OccupancyGrid
+from .metrics import geodesic_distance, path_metrics
 
 __all__ = [
     "PlanResult",
@@ -51,8 +56,8 @@ __all__ = [
     "theta_star",
 ]
 
-HEURISTICS = {"euclidean": K.HEUR_EUCLID, "octile": K.HEUR_OCTILE}
-LOS_MODES = {"bresenham": K.LOS_BRESENHAM, "corner_safe": K.LOS_CORNER_SAFE}
+HEURISTICS = {"euclidean": KH.HEUR_EUCLID, "octile": KH.HEUR_OCTILE}
+LOS_MODES = {"bresenham": KH.LOS_BRESENHAM, "corner_safe": KH.LOS_CORNER_SAFE}
 METHODS = ("improved", "astar", "theta_star")
 SQRT2 = math.sqrt(2.0)
 
@@ -90,7 +95,7 @@ class PlanResult:
 
 # ------------------------------------------------------------ buffer cache
 class _Workspace:
-    """Search buffers for grids of ``n`` cells, reused across calls (see ``_kernels``)."""
+    """Search buffers for grids of ``n`` cells, reused across calls (see ``_kernels_heap``)."""
 
     __slots__ = ("n", "g", "sp", "kk", "hk", "hn", "bx", "heads", "hf", "hg", "gen", "dirs")
 
@@ -103,7 +108,7 @@ class _Workspace:
         self.hk = np.empty(cap, np.int64)
         self.hn = np.empty(cap, np.int32)
         self.bx = np.empty(cap, np.int32)  # A* bucket queue: entry links (entry nodes in hn)
-        self.heads = np.empty(K.N_BUCKETS, np.int32)  # ... and bucket tops
+        self.heads = np.empty(KS.N_BUCKETS, np.int32)  # ... and bucket tops
         self.hf = np.empty(0, np.float64)  # Theta* heap, allocated on first use
         self.hg = np.empty(0, np.float64)
         self.gen = 0
@@ -175,7 +180,7 @@ def _bitsets(grid: OccupancyGrid, occ: np.ndarray) -> tuple[np.ndarray, np.ndarr
             _BITSETS.move_to_end(key)
             return rb, cb
     h, w = grid.occupied.shape
-    rb, cb = K.build_bitsets(occ, h, w)
+    rb, cb = KJ.build_bitsets(occ, h, w)
     _BITSETS[key] = (occ.copy(), rb, cb)
     if len(_BITSETS) > _MAX_WORKSPACES:
         _BITSETS.popitem(last=False)
@@ -195,45 +200,8 @@ def _workspace(n: int) -> _Workspace:
 
 
 # --------------------------------------------------------------- validation
-def check_grid(grid) -> None:
-    """``TypeError`` unless ``grid`` is an :class:`OccupancyGrid` (shared by the planners' entry points)."""
-    if not isinstance(grid, OccupancyGrid):
-        raise TypeError(f"grid must be an OccupancyGrid, got {type(grid).__name__}")
-
-
-def _flat_occ(grid: OccupancyGrid) -> np.ndarray:
-    occ = grid.occupied
-    if not (occ.flags.c_contiguous and occ.dtype == np.bool_):
-        occ = np.ascontiguousarray(occ, dtype=bool)
-    return occ.reshape(-1).view(np.uint8)
-
-
-def check_cell(grid: OccupancyGrid, cell, name: str, *, need_free: bool = True) -> tuple[int, int]:
-    """Validate a ``(row, col)`` cell; ``ValueError`` names ``name`` and the fault."""
-    try:
-        r, c = cell
-        r = operator.index(r)
-        c = operator.index(c)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a (row, col) pair of integers, got {cell!r}") from None
-    h, w = grid.occupied.shape
-    if not (0 <= r < h and 0 <= c < w):
-        raise ValueError(
-            f"{name} cell ({r}, {c}) is outside the grid (rows 0..{h - 1}, cols 0..{w - 1})"
-        )
-    if need_free and grid.occupied[r, c]:
-        raise ValueError(f"{name} cell ({r}, {c}) is occupied")
-    return r, c
-
-
 def _weight(weight) -> float:
-    try:
-        w = float(weight)
-    except (TypeError, ValueError):
-        raise ValueError(f"weight must be a number in [0, {_MAX_WEIGHT:g}], got {weight!r}") from None
-    if not (0.0 <= w <= _MAX_WEIGHT):
-        raise ValueError(f"weight must be a number in [0, {_MAX_WEIGHT:g}], got {weight!r}")
-    return w
+    return check_number("weight", weight, minimum=0, maximum=_MAX_WEIGHT)
 
 
 def _los_mode(mode) -> int:
@@ -293,6 +261,19 @@ def astar(grid: OccupancyGrid, start, goal, *, heuristic: str = "euclidean", wei
         ValueError: start/goal not a pair of integers, outside the grid, or occupied
             (the message says which); unknown heuristic; bad weight.
     """
+    sr, sc, gr, gc, hmode, w = _astar_args(grid, start, goal, heuristic, weight, corner_cutting, jump_points)
+    h, wd = grid.occupied.shape
+    ws = _workspace(h * wd)
+    s_node, g_node = sr * wd + sc, gr * wd + gc
+    status, length, exp = _run_astar(grid, ws, s_node, g_node, hmode, w, corner_cutting, jump_points)
+    ox, oy = grid.origin
+    res = grid.resolution
+    cells, pts = _path(status, ws, s_node, g_node, wd, ox, oy, res, jump_points)
+    return PlanResult(status == KH.STATUS_FOUND, cells, pts, float(length) * res, int(exp), [], "astar")
+
+
+def _astar_args(grid, start, goal, heuristic, weight, corner_cutting, jump_points):
+    """The checked arguments of :func:`astar`: ``(sr, sc, gr, gc, heuristic mode, weight)``."""
     check_grid(grid)
     sr, sc = check_cell(grid, start, "start")
     gr, gc = check_cell(grid, goal, "goal")
@@ -303,38 +284,37 @@ def astar(grid: OccupancyGrid, start, goal, *, heuristic: str = "euclidean", wei
     w = _weight(weight)
     if jump_points and corner_cutting:
         raise ValueError("jump_points=True requires corner_cutting=False")
+    return sr, sc, gr, gc, hmode, w
+
+
+def _run_astar(grid, ws, s_node, g_node, hmode, w, corner_cutting, jump_points):
+    """Run the A* kernel that fits (jump points, bucket queue or heap) until its open list fits in the
+    workspace; returns the kernel's ``(status, length in cells, expansions)``."""
     h, wd = grid.occupied.shape
-    n = h * wd
-    ws = _workspace(n)
-    fscale, tb, tscale = _key_params(n, h, wd, w)
-    occ = _flat_occ(grid)
-    ox, oy = grid.origin
-    res = grid.resolution
-    s_node, g_node = sr * wd + sc, gr * wd + gc
+    fscale, tb, tscale = _key_params(h * wd, h, wd, w)
+    occ = flat_occupancy(grid)
     while True:
         if jump_points:
             rb, cb = _bitsets(grid, occ)
-            status, length, exp = K.jps_kernel(
+            status, length, exp = KJ.jps_kernel(
                 occ, rb, cb, h, wd, s_node, g_node, hmode, w, ws.g, ws.sp, ws.next_gen(), ws.hk, ws.hn,
                 fscale, tb, tscale, ws.dirs)
         else:
             # weight <= 1: consistent heuristic, the bucket queue; above: the heap (see the kernels)
-            kernel = K.astar_kernel if w <= 1.0 else K.wastar_kernel
+            kernel = KS.astar_kernel if w <= 1.0 else KS.wastar_kernel
             status, length, exp = kernel(
                 occ, h, wd, s_node, g_node, hmode, w, bool(corner_cutting), ws.g, ws.sp, ws.kk, ws.next_gen(),
-                ws.hk, ws.hn, ws.bx, ws.heads, K.BUCKET_QUANTUM, fscale, tb, tscale)
-        if status != K.STATUS_HEAP_FULL:
-            break
+                ws.hk, ws.hn, ws.bx, ws.heads, KS.BUCKET_QUANTUM, fscale, tb, tscale)
+        if status != KH.STATUS_HEAP_FULL:
+            return status, length, exp
         ws.grow_heap()
-    cells, pts = _path(status, ws, s_node, g_node, wd, ox, oy, res, jump_points)
-    return PlanResult(status == K.STATUS_FOUND, cells, pts, float(length) * res, int(exp), [], "astar")
 
 
 def _path(status, ws, s_node, g_node, wd, ox, oy, res, jumps=False):
     """Cells and world points of a search's path, read from the parent links (empty if not found)."""
-    if status != K.STATUS_FOUND:
+    if status != KH.STATUS_FOUND:
         return np.empty((0, 2), np.int64), np.empty((0, 2), np.float64)
-    extract = K.extract_jump_path if jumps else K.extract_path
+    extract = KJ.extract_jump_path if jumps else KS.extract_path
     return extract(ws.sp, s_node, g_node, wd, ox, oy, res)
 
 
@@ -364,31 +344,10 @@ def line_of_sight(grid: OccupancyGrid, a, b, *, mode: str = "corner_safe") -> bo
     m = _los_mode(mode)
     r0, c0 = check_cell(grid, a, "a", need_free=False)
     r1, c1 = check_cell(grid, b, "b", need_free=False)
-    return bool(K.los(_flat_occ(grid), grid.occupied.shape[1], r0, c0, r1, c1, m))
+    return bool(KL.los(flat_occupancy(grid), grid.occupied.shape[1], r0, c0, r1, c1, m))
 
 
 # -------------------------------------------------- loop iterative optimization
-def _as_cells(grid: OccupancyGrid, cells) -> np.ndarray:
-    arr = np.asarray(cells)
-    if arr.ndim != 2 or arr.shape[1] != 2:
-        raise ValueError(f"cells must be an N x 2 array of (row, col), got shape {arr.shape}")
-    if arr.shape[0] == 0:
-        raise ValueError("cells is empty: there is no path to optimize")
-    if not np.issubdtype(arr.dtype, np.integer):
-        if not (np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr))
-                and np.all(arr == np.round(arr))):
-            raise ValueError("cells must hold integer (row, col) values")
-    arr = arr.astype(np.int64)
-    h, w = grid.occupied.shape
-    bad = (arr[:, 0] < 0) | (arr[:, 0] >= h) | (arr[:, 1] < 0) | (arr[:, 1] >= w)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise ValueError(
-            f"cells[{i}] = ({arr[i, 0]}, {arr[i, 1]}) is outside the grid (rows 0..{h - 1}, cols 0..{w - 1})"
-        )
-    return arr
-
-
 def loop_optimize(grid: OccupancyGrid, cells, *, max_iterations: int = 10,
                   los_mode: str = "corner_safe") -> list[np.ndarray]:
     """The paper's loop iterative optimization (Section 2.2, Fig. 1-2).
@@ -419,16 +378,11 @@ def loop_optimize(grid: OccupancyGrid, cells, *, max_iterations: int = 10,
             < 1, or an unknown ``los_mode``.
     """
     check_grid(grid)
-    try:
-        iters = operator.index(max_iterations)
-    except TypeError:
-        raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}") from None
-    if iters < 1:
-        raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+    iters = check_number("max_iterations", max_iterations, minimum=1, integer=True)
     m = _los_mode(los_mode)
-    arr = _as_cells(grid, cells)
-    rows, cols, counts = K.loop_optimize_kernel(
-        _flat_occ(grid), grid.occupied.shape[1], np.ascontiguousarray(arr[:, 0]),
+    arr = as_cells(grid, cells)
+    rows, cols, counts = KL.loop_optimize_kernel(
+        flat_occupancy(grid), grid.occupied.shape[1], np.ascontiguousarray(arr[:, 0]),
         np.ascontiguousarray(arr[:, 1]), iters, m)
     layers = []
     i = 0
@@ -458,20 +412,20 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
     m = _los_mode(los_mode)
     h, wd = grid.occupied.shape
     ws = _workspace(h * wd)
-    occ = _flat_occ(grid)
+    occ = flat_occupancy(grid)
     ox, oy = grid.origin
     res = grid.resolution
     grow = False
     s_node, g_node = sr * wd + sc, gr * wd + gc
     while True:
         hf, hg, hn = ws.theta_heap(grow)
-        status, length, exp = K.theta_star_kernel(
+        status, length, exp = KT.theta_star_kernel(
             occ, h, wd, s_node, g_node, w, m, ws.g, ws.sp, ws.next_gen(), hf, hg, hn)
-        if status != K.STATUS_HEAP_FULL:
+        if status != KH.STATUS_HEAP_FULL:
             break
         grow = True
     cells, pts = _path(status, ws, s_node, g_node, wd, ox, oy, res)
-    return PlanResult(status == K.STATUS_FOUND, cells, pts, float(length) * res, int(exp), [], "theta_star")
+    return PlanResult(status == KH.STATUS_FOUND, cells, pts, float(length) * res, int(exp), [], "theta_star")
 
 
 # ---------------------------------------------------------------- front door
@@ -514,18 +468,8 @@ def plan(grid: OccupancyGrid, start, goal, method: str = "improved", **kwargs) -
         return _empty_result("improved", base.expansions)
     layers = loop_optimize(grid, base.cells, **loop_kw)
     final = layers[-1]
-    length = float(K.polyline_length(final[:, 0], final[:, 1])) * grid.resolution
+    length = float(KL.polyline_length(final[:, 0], final[:, 1])) * grid.resolution
     return PlanResult(True, final, grid.cell_to_world(final), length, base.expansions, layers, "improved")
-
-
-def _xy(v, name: str) -> tuple[float, float]:
-    try:
-        x, y = (float(t) for t in v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a world (x, y) pair of numbers, got {v!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ValueError(f"{name} must be finite, got {v!r}")
-    return x, y
 
 
 def plan_world(grid: OccupancyGrid, start_xy, goal_xy, method: str = "improved", robot_radius: float = 0.0,
@@ -551,101 +495,3 @@ def plan_world(grid: OccupancyGrid, start_xy, goal_xy, method: str = "improved",
     return plan(inflated, start, goal, method=method, **kwargs)
 
 
-def planning_cells(grid: OccupancyGrid, start_xy, goal_xy, robot_radius: float = 0.0):
-    """The corroded map and the start and goal cells of a world-coordinate query.
-
-    Returns ``(grid inflated by robot_radius, start cell, goal cell)``; the cells are those
-    containing ``start_xy`` / ``goal_xy``. Used by :func:`plan_world` and
-    :func:`~astarlab.planners.any_angle_shortest_path_world`.
-
-    Raises:
-        ValueError: a point that is not a finite pair, lies outside the map, lies in an
-            occupied cell, or lies within ``robot_radius`` of an obstacle (the message says
-            which point and why); a negative or non-finite ``robot_radius``.
-    """
-    check_grid(grid)
-    try:
-        radius = float(robot_radius)
-    except (TypeError, ValueError):
-        raise ValueError(f"robot_radius must be a finite number >= 0, got {robot_radius!r}") from None
-    if not math.isfinite(radius) or radius < 0:
-        raise ValueError(f"robot_radius must be a finite number >= 0, got {robot_radius!r}")
-    inflated = grid.inflate(radius) if radius > 0 else grid
-    cells = []
-    xmin, xmax, ymin, ymax = grid.extent
-    for name, v in (("start", start_xy), ("goal", goal_xy)):
-        x, y = _xy(v, name)
-        r, c = (int(t) for t in grid.world_to_cell((x, y)))
-        if not grid.in_bounds((r, c)):
-            raise ValueError(
-                f"{name} ({x:g}, {y:g}) lies outside the map "
-                f"(x in [{xmin:g}, {xmax:g}), y in [{ymin:g}, {ymax:g}))"
-            )
-        if grid.occupied[r, c]:
-            raise ValueError(f"{name} ({x:g}, {y:g}) lies in an occupied cell ({r}, {c})")
-        if inflated.occupied[r, c]:
-            raise ValueError(
-                f"{name} ({x:g}, {y:g}) lies within robot_radius={radius:g} of an obstacle "
-                f"(cell ({r}, {c}) is occupied in the inflated map)"
-            )
-        cells.append((r, c))
-    return inflated, cells[0], cells[1]
-
-
-# ------------------------------------------------------------------ metrics
-def path_metrics(points, *, angle_tol: float = 1e-9) -> dict:
-    """Length, node count, inflection points and cumulative turning angle of a polyline.
-
-    Args:
-        points: ``N x 2`` world points (e.g. ``PlanResult.points``).
-        angle_tol: heading changes of at most this many radians count as straight.
-
-    Returns:
-        ``{"length": float, "nodes": int, "inflection_points": int, "turning_angle": float}``:
-        ``length`` is the sum of segment lengths (0 for fewer than two points), ``nodes`` is
-        ``N``, ``inflection_points`` the interior nodes where the direction changes by more
-        than ``angle_tol``, ``turning_angle`` the sum of the absolute heading changes in
-        radians (each in ``[0, pi]``). Repeated consecutive points are merged first.
-
-    Raises:
-        ValueError: ``points`` not ``N x 2`` or not finite.
-    """
-    p = np.asarray(points, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 2:
-        raise ValueError(f"points must be an N x 2 array of (x, y), got shape {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError("points must be finite")
-    n = int(p.shape[0])
-    if n < 2:
-        return {"length": 0.0, "nodes": n, "inflection_points": 0, "turning_angle": 0.0}
-    seg = np.diff(p, axis=0)
-    seglen = np.hypot(seg[:, 0], seg[:, 1])
-    seg = seg[seglen > 0]
-    heading = np.arctan2(seg[:, 1], seg[:, 0])
-    turn = np.abs(wrap_angle(np.diff(heading)))
-    return {
-        "length": float(seglen.sum()),
-        "nodes": n,
-        "inflection_points": int(np.count_nonzero(turn > angle_tol)),
-        "turning_angle": float(turn.sum()),
-    }
-
-
-# ---------------------------------------------------------------- geodesic
-def geodesic_distance(grid: OccupancyGrid, goal_cell, *, corner_cutting: bool = False) -> np.ndarray:
-    """Shortest 8-connected distance from every cell to ``goal_cell`` (world units).
-
-    Dijkstra from the goal over the same graph as :func:`astar` (straight 1, diagonal
-    sqrt(2), times the resolution; ``corner_cutting`` as in :func:`astar`). Returns a
-    float64 array ``[row, col]``; occupied and unreachable cells are ``inf``, the goal 0.
-
-    Raises:
-        ValueError: ``goal_cell`` not an integer pair, outside the grid or occupied.
-    """
-    check_grid(grid)
-    gr, gc = check_cell(grid, goal_cell, "goal")
-    h, w = grid.occupied.shape
-    dist = K.dijkstra_kernel(_flat_occ(grid), h, w, gr * w + gc, bool(corner_cutting)).reshape(h, w)
-    if grid.resolution != 1.0:
-        dist *= grid.resolution
-    return dist

@@ -51,6 +51,42 @@ def pick_endpoints(inflated: OccupancyGrid) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
+def _plot(grid, inflated, results, start_xy, goal_xy, title, out) -> None:
+    """Draw the map, the three paths and the improved A*'s layers into the PNG ``out``."""
+    improved = results["improved A*"][0]
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(11, 11 * grid.height / grid.width * 0.9 + 1.2))
+    img = np.where(grid.occupied, 0.0, np.where(inflated.occupied, 0.72, 1.0))
+    ax.imshow(img, cmap="gray", vmin=0, vmax=1, origin="lower", extent=grid.extent, interpolation="nearest")
+    astar_res = results["traditional A*"][0]
+    ax.plot(*astar_res.points.T, color="tab:blue", lw=1.2, label=_label("traditional A*", astar_res))
+    colors = plt.cm.autumn(np.linspace(0.15, 0.75, max(1, len(improved.layers) - 1)))
+    for i, layer in enumerate(improved.layers[:-1]):
+        pts = grid.cell_to_world(layer)
+        ax.plot(*pts.T, ls="--", lw=1.0, color=colors[i],
+                label=f"improved, layer {i + 1} ({len(layer)} nodes)")
+    ax.plot(*improved.points.T, color="tab:red", lw=2.2, marker="o", ms=4,
+            label=_label(f"improved A* (layer {len(improved.layers)})", improved))
+    theta = results["Theta*"][0]
+    ax.plot(*theta.points.T, color="tab:green", lw=1.4, ls=":", label=_label("Theta*", theta))
+    ax.plot(*start_xy, "k^", ms=9, label="start")
+    ax.plot(*goal_xy, "k*", ms=12, label="goal")
+    ax.set_title(f"Traditional vs improved A* -- {title}")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=8, frameon=False)
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    print(f"wrote {out}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results/demo_planners.png", help="PNG to write")
@@ -94,37 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  layer {i}: {m['nodes']} nodes, length {m['length']:.3f} m, "
               f"{m['inflection_points']} inflections")
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(11, 11 * grid.height / grid.width * 0.9 + 1.2))
-    img = np.where(grid.occupied, 0.0, np.where(inflated.occupied, 0.72, 1.0))
-    ax.imshow(img, cmap="gray", vmin=0, vmax=1, origin="lower", extent=grid.extent, interpolation="nearest")
-    astar_res = results["traditional A*"][0]
-    ax.plot(*astar_res.points.T, color="tab:blue", lw=1.2, label=_label("traditional A*", astar_res))
-    colors = plt.cm.autumn(np.linspace(0.15, 0.75, max(1, len(improved.layers) - 1)))
-    for i, layer in enumerate(improved.layers[:-1]):
-        pts = grid.cell_to_world(layer)
-        ax.plot(*pts.T, ls="--", lw=1.0, color=colors[i],
-                label=f"improved, layer {i + 1} ({len(layer)} nodes)")
-    ax.plot(*improved.points.T, color="tab:red", lw=2.2, marker="o", ms=4,
-            label=_label(f"improved A* (layer {len(improved.layers)})", improved))
-    theta = results["Theta*"][0]
-    ax.plot(*theta.points.T, color="tab:green", lw=1.4, ls=":", label=_label("Theta*", theta))
-    ax.plot(*start_xy, "k^", ms=9, label="start")
-    ax.plot(*goal_xy, "k*", ms=12, label="goal")
-    ax.set_title(f"Traditional vs improved A* -- {title}")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=8, frameon=False)
-    fig.tight_layout()
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    print(f"wrote {out}")
+    _plot(grid, inflated, results, start_xy, goal_xy, title, args.out)
     return 0
 
 

@@ -23,6 +23,9 @@ CHECKED_FILES = (
     "agents/collision_monitor.py",
     "agents/base.py",
     "envs/config.py",
+    "planners/search.py",
+    "planners/cells.py",
+    "planners/costmap.py",
 )
 
 

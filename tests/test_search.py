@@ -177,7 +177,7 @@ def test_astar_option_errors():
     with pytest.raises(ValueError, match=r"unknown heuristic 'manhattan'; valid: euclidean, octile"):
         astar(grid, (0, 0), (2, 2), heuristic="manhattan")
     for bad in (-1.0, math.nan, math.inf, 1e7, "x"):
-        with pytest.raises(ValueError, match=r"weight must be a number in \[0, 1e\+06\]"):
+        with pytest.raises(ValueError, match=r"weight must be a finite number in \[0, 1000000\.0\], got "):
             astar(grid, (0, 0), (2, 2), weight=bad)
     with pytest.raises(TypeError, match="grid must be an OccupancyGrid"):
         astar(np.zeros((3, 3), bool), (0, 0), (2, 2))

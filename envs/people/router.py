@@ -1,17 +1,16 @@
 """People's routes: :class:`PeopleRouter`, a compiled A* on a cost map of the places a person fits.
 
-:class:`PeopleRouter` plans the routes: a compiled A* on a 0.1 m grid of the positions a
-person's centre can take (the map inflated by the person radius), with a step cost that
-grows as the clearance from the walls falls below ``clearance`` (0.3 m), then string
-pulling that keeps the straight legs at least as clear as the cells they replace. Routes
-run down the middle of doors and narrow corridors and keep ``clearance`` from walls
-elsewhere, so every waypoint can be reached. (This is the people's own search, on their
-own cost map; it is not the robot planners' A*.)
+:class:`PeopleRouter` plans the routes: A* on a 0.1 m cost map of the positions a person's
+centre can take (the map inflated by the person radius), with a step cost that grows as the
+clearance from the walls falls below ``clearance`` (0.3 m) -- the planners' cost-map entry
+point :func:`astarlab.planners.costmap_astar` -- then string pulling that keeps the straight
+legs at least as clear as the cells they replace. Routes run down the middle of doors and
+narrow corridors and keep ``clearance`` from walls elsewhere, so every waypoint can be
+reached. (The people's own cost map, not the robot's planning grid.)
 """
 
 from __future__ import annotations
 
-import heapq
 import math
 import weakref
 
@@ -21,99 +20,6 @@ from numba import njit
 __all__ = ["PeopleRouter", "people_router", "polyline_distance"]
 
 _SQRT2 = math.sqrt(2.0)
-
-
-@njit(cache=True)
-def _route_astar(free, cost, sr, sc, gr, gc, limit):
-    """A* on ``free[row, col]``, 8-connected without corner cutting; a step costs its length
-    (cells) times the mean ``cost`` of its two cells (``cost >= 1``, so the octile distance
-    is an admissible heuristic). Returns the cells ``(N, 2)`` from start to goal, or ``(0, 2)``
-    when there is none of cost ``<= limit``."""
-    H, W = free.shape
-    n = H * W
-    g = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int64)
-    closed = np.zeros(n, dtype=np.bool_)
-    start = sr * W + sc
-    goal = gr * W + gc
-    g[start] = 0.0
-    drs = (-1, -1, -1, 0, 0, 1, 1, 1)
-    dcs = (-1, 0, 1, -1, 1, -1, 0, 1)
-    ar, ac = abs(sr - gr), abs(sc - gc)
-    heap = [(float(max(ar, ac)) + (_SQRT2 - 1.0) * min(ar, ac), start)]
-    while len(heap) > 0:
-        f, u = heapq.heappop(heap)
-        if f > limit:
-            break
-        if closed[u]:
-            continue
-        closed[u] = True
-        if u == goal:
-            break
-        ur = u // W
-        uc = u - ur * W
-        for k in range(8):
-            vr = ur + drs[k]
-            vc = uc + dcs[k]
-            if vr < 0 or vc < 0 or vr >= H or vc >= W or not free[vr, vc]:
-                continue
-            diag = drs[k] != 0 and dcs[k] != 0
-            if diag and not (free[ur, vc] and free[vr, uc]):
-                continue
-            v = vr * W + vc
-            if closed[v]:
-                continue
-            ng = g[u] + (_SQRT2 if diag else 1.0) * 0.5 * (cost[ur, uc] + cost[vr, vc])
-            if ng < g[v]:
-                g[v] = ng
-                parent[v] = u
-                ar, ac = abs(vr - gr), abs(vc - gc)
-                heapq.heappush(heap, (ng + float(max(ar, ac)) + (_SQRT2 - 1.0) * min(ar, ac), v))
-    if not closed[goal]:
-        return np.zeros((0, 2), dtype=np.int64)
-    m = 1
-    u = goal
-    while u != start:
-        u = parent[u]
-        m += 1
-    out = np.empty((m, 2), dtype=np.int64)
-    u = goal
-    for q in range(m - 1, -1, -1):
-        out[q, 0] = u // W
-        out[q, 1] = u - (u // W) * W
-        u = parent[u]
-    return out
-
-
-@njit(cache=True)
-def _walk_distance(free, sr, sc, limit):
-    """Dijkstra from ``(sr, sc)`` on ``free`` (8-connected, no corner cutting, steps of length
-    1 and sqrt 2) up to ``limit`` cells; ``inf`` beyond and where unreachable."""
-    H, W = free.shape
-    dist = np.full((H, W), np.inf)
-    dist[sr, sc] = 0.0
-    drs = (-1, -1, -1, 0, 0, 1, 1, 1)
-    dcs = (-1, 0, 1, -1, 1, -1, 0, 1)
-    heap = [(0.0, sr * W + sc)]
-    while len(heap) > 0:
-        du, u = heapq.heappop(heap)
-        ur = u // W
-        uc = u - ur * W
-        if du > dist[ur, uc]:
-            continue
-        for k in range(8):
-            vr = ur + drs[k]
-            vc = uc + dcs[k]
-            if vr < 0 or vc < 0 or vr >= H or vc >= W or not free[vr, vc]:
-                continue
-            diag = drs[k] != 0 and dcs[k] != 0
-            if diag and not (free[ur, vc] and free[vr, uc]):
-                continue
-            nd = du + (_SQRT2 if diag else 1.0)
-            if nd <= limit and nd < dist[vr, vc]:
-                dist[vr, vc] = nd
-                heapq.heappush(heap, (nd, vr * W + vc))
-    return dist
 
 
 @njit(cache=True, inline="always")
@@ -335,7 +241,9 @@ class PeopleRouter:
         if detour is not None:
             ar, ac = abs(a[0] - b[0]), abs(a[1] - b[1])
             limit = 2.0 * (max(ar, ac) + (_SQRT2 - 1.0) * min(ar, ac)) + detour / self.grid.resolution
-        cells = _route_astar(free, self.cost, a[0], a[1], b[0], b[1], limit)
+        from astarlab.planners import costmap_astar
+
+        cells = costmap_astar(free, self.cost, a, b, cost_limit=limit)
         if cells.shape[0] == 0:
             return None
         ox, oy = self.origin
@@ -379,7 +287,9 @@ class PeopleRouter:
             return None
         free = self.blocked(blocks) if blocks else self.free.copy()
         free[a] = True
-        walk = _walk_distance(free, a[0], a[1], reach / self.grid.resolution) * self.grid.resolution
+        from astarlab.planners import walk_distance
+
+        walk = walk_distance(free, a, limit=reach / self.grid.resolution) * self.grid.resolution
         dw = walk[self.cells[:, 0], self.cells[:, 1]]
         d = np.hypot(self.points[:, 0] - xy[0], self.points[:, 1] - xy[1])
         sel = np.flatnonzero(np.isfinite(dw) & (d >= min_distance) & (self.gap >= 0.05))

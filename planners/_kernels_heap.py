@@ -1,0 +1,159 @@
+"""Shared state layout, constants and binary heaps of the compiled grid searches (private).
+
+The grid-search kernels live in five private modules of :mod:`astarlab.planners`:
+``_kernels_heap`` (this one: constants and the heaps), ``_kernels_los`` (line of sight, the
+loop iterative optimization), ``_kernels_astar`` (A*, weighted A*, Dijkstra), ``_kernels_jps``
+(jump point search) and ``_kernels_theta`` (Theta*). numba's on-disk cache (``cache=True``)
+watches only the source file of the kernel it compiled, not the files of the helpers inlined
+into it: after editing a helper here (or in ``_kernels_los`` / ``_kernels_astar``), delete
+``planners/__pycache__/*.nbi`` and ``*.nbc`` (or set ``NUMBA_CACHE_DIR`` to a fresh folder)
+so that no kernel keeps a stale copy.
+
+Conventions shared by the kernels:
+
+* the grid is a flat ``uint8`` array ``occ`` of ``H * W`` cells, row-major, 1 = occupied;
+  cell ``(r, c)`` is node ``r * W + c``;
+* costs are in *cell* units (straight step 1, diagonal sqrt(2)); the Python layer
+  multiplies by the resolution;
+* per-node search state is reused across calls (no full-size array is cleared): ``g``
+  (float64) and ``sp`` (int64) packing a generation stamp in the high 32 bits and the
+  parent node in the low 32 bits; stamp ``2*gen`` = open with a valid ``g``,
+  ``2*gen + 1`` = closed, anything else = unseen in this search;
+* the open list has lazy deletion (duplicates are skipped when popped closed). A* with
+  weight <= 1 uses a bucket queue (see :func:`astar_kernel`); weighted A*, jump point
+  search, Theta* and Dijkstra use binary min-heaps. When an open list would overflow its
+  preallocated capacity the kernel returns status ``-1`` and the caller retries with doubled
+  buffers (rare);
+* the search kernels allocate nothing and are compiled without numba's runtime
+  (``_nrt=False``); the Python layer reads the path out of ``sp`` afterwards.
+
+Order keys (one int64; the heap keys of weighted A* and jump point search, and what the
+bucket A* compares to choose among equally good parents): ``f = g + h`` (paper Eq. 1) rounded
+to a multiple of ``1 / fscale`` (2**-20 cells unless the grid is enormous) in the high bits,
+and a coarse ``g`` in the low ``tb`` bits inverted, so that among equal ``f`` the node with the
+LARGER ``g`` (the deeper one) comes first; remaining ties follow the fixed operation order, so
+every search is deterministic. The rounding only merges f values closer than about 1e-6
+cells: two different path costs ``a + b*sqrt(2)`` on a grid differ by far more
+(``|p - q*sqrt(2)| > 1/(3q)`` for integers, with q bounded by the path size), so the search
+stays exact, while float noise in sums of 1 and sqrt(2) can no longer split genuine ties.
+"""
+
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+SQRT2 = math.sqrt(2.0)
+G_EPS = 1e-9  # a g must improve by more than this to count (absorbs float noise)
+HIGH = np.int64(-4294967296)  # ~0xFFFFFFFF: the stamp half of sp
+LOW = np.int64(4294967295)  # 0xFFFFFFFF: the parent half of sp
+
+HEUR_EUCLID = 0
+HEUR_OCTILE = 1
+LOS_BRESENHAM = 0
+LOS_CORNER_SAFE = 1
+
+STATUS_NOT_FOUND = 0
+STATUS_FOUND = 1
+STATUS_HEAP_FULL = -1
+
+
+
+# ---------------------------------------------------------------- binary heaps
+@njit(inline="always")
+def heap_push(hk, hn, size, key, node):
+    """Insert ``(key, node)`` into the min-heap ``hk``/``hn``. Returns the new size."""
+    i = size
+    while i > 0:
+        p = (i - 1) >> 1
+        pk = hk[p]
+        if pk <= key:
+            break
+        hk[i] = pk
+        hn[i] = hn[p]
+        i = p
+    hk[i] = key
+    hn[i] = node
+    return size + 1
+
+
+@njit(inline="always")
+def heap_pop(hk, hn, size):
+    """Remove the root (read ``hn[0]`` first). Returns the new size."""
+    size -= 1
+    if size <= 0:
+        return 0
+    key = hk[size]
+    node = hn[size]
+    i = 0
+    half = size >> 1
+    while i < half:
+        c = 2 * i + 1
+        ck = hk[c]
+        if c + 1 < size:
+            rk = hk[c + 1]
+            if rk < ck:
+                c += 1
+                ck = rk
+        if key <= ck:
+            break
+        hk[i] = ck
+        hn[i] = hn[c]
+        i = c
+    hk[i] = key
+    hn[i] = node
+    return size
+
+
+
+# ------------------------------------------------------- two-key heap (Theta*)
+@njit(inline="always")
+def push2(hf, hg, hn, size, f, g, node):
+    """Two-key heap (Theta*): smaller ``f`` first, then larger ``g``."""
+    i = size
+    while i > 0:
+        p = (i - 1) >> 1
+        pf = hf[p]
+        if pf < f or (pf == f and hg[p] >= g):
+            break
+        hf[i] = pf
+        hg[i] = hg[p]
+        hn[i] = hn[p]
+        i = p
+    hf[i] = f
+    hg[i] = g
+    hn[i] = node
+    return size + 1
+
+
+@njit(inline="always")
+def pop2(hf, hg, hn, size):
+    size -= 1
+    if size <= 0:
+        return 0
+    f = hf[size]
+    g = hg[size]
+    node = hn[size]
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= size:
+            break
+        r = c + 1
+        if r < size and (hf[r] < hf[c] or (hf[r] == hf[c] and hg[r] > hg[c])):
+            c = r
+        cf = hf[c]
+        if f < cf or (f == cf and g >= hg[c]):
+            break
+        hf[i] = cf
+        hg[i] = hg[c]
+        hn[i] = hn[c]
+        i = c
+    hf[i] = f
+    hg[i] = g
+    hn[i] = node
+    return size
+

@@ -1,0 +1,129 @@
+"""Theta* (Nash et al. 2007), compiled (private).
+
+See :mod:`._kernels_heap` for the shared conventions and the note on numba's cache.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._kernels_heap import (
+    G_EPS,
+    HIGH,
+    LOW,
+    SQRT2,
+    STATUS_FOUND,
+    STATUS_HEAP_FULL,
+    STATUS_NOT_FOUND,
+    pop2,
+    push2,
+)
+from ._kernels_los import los
+
+
+# ------------------------------------------------------------------ Theta*
+@njit(inline="always")
+def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, W, los_mode, g, sp, opk, clk, gr, gc,
+                 weight, hf, hg, hn, size):
+    st = sp[nb] & HIGH
+    if st == clk:
+        return size
+    # path 2 (any-angle): straight from the parent of cur when it sees nb
+    if pp != cur and los(occ, W, pr, pc, nr, nc, los_mode):
+        dr = nr - pr
+        dc = nc - pc
+        ng = g[pp] + math.sqrt(dr * dr + dc * dc)
+        par = pp
+    else:  # path 1: the grid edge cur -> nb
+        ng = gcur + mc
+        par = cur
+    if st == opk and ng + G_EPS >= g[nb]:
+        return size
+    g[nb] = ng
+    sp[nb] = opk | par
+    er = nr - gr
+    ec = nc - gc
+    return push2(hf, hg, hn, size, ng + weight * math.sqrt(er * er + ec * ec), ng, nb)
+
+
+@njit(inline="always")
+def _expand_theta(occ, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf, hg, hn, size):
+    """Relax the eight neighbours of the closed node ``cur`` (stamp and parent ``v``), no corner cutting."""
+    gcur = g[cur]
+    r = cur // W
+    c = cur - r * W
+    pp = v & LOW
+    pr = pp // W
+    pc = pp - pr * W
+    up = r + 1 < H and occ[cur + W] == 0
+    dn = r > 0 and occ[cur - W] == 0
+    rt = c + 1 < W and occ[cur + 1] == 0
+    lt = c > 0 and occ[cur - 1] == 0
+    if up:
+        size = _relax_theta(cur + W, r + 1, c, cur, gcur, 1.0, pp, pr, pc, occ, W, los_mode, g, sp,
+                            opk, clk, gr, gc, weight, hf, hg, hn, size)
+    if dn:
+        size = _relax_theta(cur - W, r - 1, c, cur, gcur, 1.0, pp, pr, pc, occ, W, los_mode, g, sp,
+                            opk, clk, gr, gc, weight, hf, hg, hn, size)
+    if rt:
+        size = _relax_theta(cur + 1, r, c + 1, cur, gcur, 1.0, pp, pr, pc, occ, W, los_mode, g, sp,
+                            opk, clk, gr, gc, weight, hf, hg, hn, size)
+    if lt:
+        size = _relax_theta(cur - 1, r, c - 1, cur, gcur, 1.0, pp, pr, pc, occ, W, los_mode, g, sp,
+                            opk, clk, gr, gc, weight, hf, hg, hn, size)
+    if up and rt and occ[cur + W + 1] == 0:
+        size = _relax_theta(cur + W + 1, r + 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, W, los_mode, g,
+                            sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
+    if up and lt and occ[cur + W - 1] == 0:
+        size = _relax_theta(cur + W - 1, r + 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, W, los_mode, g,
+                            sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
+    if dn and rt and occ[cur - W + 1] == 0:
+        size = _relax_theta(cur - W + 1, r - 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, W, los_mode, g,
+                            sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
+    if dn and lt and occ[cur - W - 1] == 0:
+        size = _relax_theta(cur - W - 1, r - 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, W, los_mode, g,
+                            sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
+    return size
+
+
+@njit(cache=True, _nrt=False)
+def theta_star_kernel(occ, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hg, hn):
+    """Theta* (Nash et al. 2007) on the 8-connected grid without corner cutting, with the
+    line of sight ``los_mode``. Same return layout as :func:`astar_kernel` (full-precision
+    ``f`` keys here: Theta* costs are sums of arbitrary square roots); the waypoints are the
+    parent chain, read by :func:`extract_path`."""
+    opk = np.int64(2 * gen) << 32
+    clk = np.int64(2 * gen + 1) << 32
+    cap = hf.shape[0]
+    gr = goal // W
+    gc = goal - gr * W
+    g[start] = 0.0
+    sp[start] = opk | start
+    sr = start // W
+    sc = start - sr * W
+    h0 = weight * math.sqrt((sr - gr) ** 2 + (sc - gc) ** 2)
+    size = push2(hf, hg, hn, 0, h0, 0.0, start)
+    expansions = 0
+    status = STATUS_NOT_FOUND
+    while size > 0:
+        cur = np.int64(hn[0])
+        size = pop2(hf, hg, hn, size)
+        v = sp[cur]
+        if (v & HIGH) == clk:
+            continue
+        sp[cur] = (v & LOW) | clk
+        expansions += 1
+        if cur == goal:
+            status = STATUS_FOUND
+            break
+        if size + 8 > cap:
+            status = STATUS_HEAP_FULL
+            break
+        size = _expand_theta(occ, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
+    if status == STATUS_FOUND:
+        return status, g[goal], expansions
+    return status, np.inf, expansions
+

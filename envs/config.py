@@ -86,51 +86,63 @@ def default_config() -> dict:
     }
 
 
+#: the numeric config keys, in the order :func:`validate_config` checks them, and their
+#: :func:`~astarlab.planners.checks.check_number` bounds
+_NUMBER_RULES = {
+    "lidar_beams": {"minimum": 1, "integer": True},
+    "num_humans": {"minimum": 0, "integer": True},
+    "substeps": {"minimum": 1, "integer": True},
+    "render_size": {"minimum": 16, "integer": True},
+    **{
+        k: {"minimum": 0.0, "strict": True}
+        for k in (
+            "lidar_range",
+            "robot_radius",
+            "v_max",
+            "w_max",
+            "a_max",
+            "alpha_max",
+            "dt",
+            "max_episode_seconds",
+            "goal_tolerance",
+            "human_radius",
+            "intrusion_distance",
+        )
+    },
+    **{
+        k: {"minimum": 0.0}
+        for k in (
+            "lidar_min_range",
+            "lidar_noise",
+            "safety_margin",
+            "min_goal_distance",
+            "human_min_start_distance",
+            "distance_field_cell",
+        )
+    },
+    **{k: {} for k in ("reward_progress", "reward_success", "reward_collision", "reward_time")},
+    "reward_intrusion": {},
+}
+
+
 def validate_config(cfg: dict) -> None:
     """Raise ``ValueError`` naming the first bad config value."""
     # imported here: importing astarlab.planners loads numba, and ``import astarlab.envs`` stays cheap
     from ..planners.checks import check_number
 
-    def num(key, lo=None, lo_open=False):
-        check_number(f"config {key!r}", cfg[key], minimum=lo, strict=lo_open)
-
-    def integer(key, lo):
-        check_number(f"config {key!r}", cfg[key], minimum=lo, integer=True)
-
-    integer("lidar_beams", 1)
-    integer("num_humans", 0)
-    integer("substeps", 1)
-    integer("render_size", 16)
-    for key in (
-        "lidar_range",
-        "robot_radius",
-        "v_max",
-        "w_max",
-        "a_max",
-        "alpha_max",
-        "dt",
-        "max_episode_seconds",
-        "goal_tolerance",
-        "human_radius",
-        "intrusion_distance",
-    ):
-        num(key, 0.0, lo_open=True)
-    for key in (
-        "lidar_min_range",
-        "lidar_noise",
-        "safety_margin",
-        "min_goal_distance",
-        "human_min_start_distance",
-        "distance_field_cell",
-    ):
-        num(key, 0.0)
-    for key in ("reward_progress", "reward_success", "reward_collision", "reward_time", "reward_intrusion"):
-        num(key)
+    for key, bounds in _NUMBER_RULES.items():
+        check_number(f"config {key!r}", cfg[key], **bounds)
     if cfg["lidar_min_range"] >= cfg["lidar_range"]:
         raise ValueError(
             f"config 'lidar_min_range' ({cfg['lidar_min_range']}) must be below "
             f"'lidar_range' ({cfg['lidar_range']})"
         )
+    _check_human_options(cfg)
+    _check_scenario_and_render(cfg)
+
+
+def _check_human_options(cfg: dict) -> None:
+    """The people's config values: speed range, behaviour, crossing variant, reaction, social force."""
     hs = cfg["human_speed"]
     try:
         lo, hi = (float(v) for v in hs)
@@ -162,6 +174,10 @@ def validate_config(cfg: dict) -> None:
                 f"config 'social_force' must be None, a dict or SocialForceParams, "
                 f"got {cfg['social_force']!r}"
             )
+
+
+def _check_scenario_and_render(cfg: dict) -> None:
+    """The scenario name (a ROS map must be readable) and the render mode."""
     name = cfg["scenario"]
     if not isinstance(name, str) or not (name in _sc.SCENARIOS or name.startswith("ros:")):
         raise ValueError(f"unknown scenario {name!r}; valid: {', '.join(_sc.scenario_names())}")

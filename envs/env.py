@@ -19,6 +19,26 @@ OUTCOMES = ("running", "success", "collision_obstacle", "collision_human", "time
 GOAL_DISTANCE_CAP = 30.0
 
 
+def _human_specs(humans) -> list:
+    """The reset option ``humans`` (``None`` or a list of HumanSpec / dicts of their fields) as HumanSpecs."""
+    if humans is None:
+        humans = []
+    if not isinstance(humans, (list, tuple)):
+        raise ValueError(
+            f"reset option 'humans' must be a list of HumanSpec (or []), got {type(humans).__name__}"
+        )
+    specs = []
+    for i, h in enumerate(humans):
+        if isinstance(h, dict):
+            h = _sc.HumanSpec(**h)
+        if not isinstance(h, _sc.HumanSpec):
+            raise ValueError(
+                f"reset option 'humans'[{i}] must be a HumanSpec or a dict of its fields, got {h!r}"
+            )
+        specs.append(h)
+    return specs
+
+
 class AStarLabEnv(gym.Env):
     """
     ## Description
@@ -232,23 +252,7 @@ class AStarLabEnv(gym.Env):
             cfg["scenario"], scen_rng, cfg, start=extra.get("start"), goal=extra.get("goal")
         )
         if "humans" in extra:
-            humans = extra["humans"]
-            if humans is None:
-                humans = []
-            if not isinstance(humans, (list, tuple)):
-                raise ValueError(
-                    f"reset option 'humans' must be a list of HumanSpec (or []), got {type(humans).__name__}"
-                )
-            specs = []
-            for i, h in enumerate(humans):
-                if isinstance(h, dict):
-                    h = _sc.HumanSpec(**h)
-                if not isinstance(h, _sc.HumanSpec):
-                    raise ValueError(
-                        f"reset option 'humans'[{i}] must be a HumanSpec or a dict of its fields, got {h!r}"
-                    )
-                specs.append(h)
-            scenario.humans = specs
+            scenario.humans = _human_specs(extra["humans"])
         grid = scenario.grid
         radius = float(cfg["robot_radius"])
         cg, (field, cap) = geodesic_field(grid, scenario.goal, radius, float(cfg["distance_field_cell"]))

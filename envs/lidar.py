@@ -235,6 +235,12 @@ def cast_rays_rotated(
     Beam ``b`` points along ``(cos_t cos_a[b] - sin_t sin_a[b], sin_t cos_a[b] + cos_t sin_a[b])``;
     callers that scan with fixed beams precompute ``cos_a``/``sin_a`` once (no trigonometry
     per ray).
+
+    Long on purpose: one compiled pass over all beams -- people first (one circle at a time
+    over all beams), then each beam's walk through the wall bins -- sharing the beam
+    directions and the origin bin's edge offsets; the per-beam bin walk as a helper would
+    take some twenty arguments and return the range, and the ray-rectangle test it repeats
+    is already one (``_ray_rect``).
     """
     nb = cos_a.shape[0]
     out = np.empty(nb)

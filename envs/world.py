@@ -4,10 +4,11 @@ Units are metres, seconds and radians; the world frame is the occupancy grid's.
 
 Static obstacles
     The grid's occupied cells are merged into few axis-aligned rectangles
-    (:func:`merge_rectangles`, a compiled greedy maximal-rectangle cover; the union of
-    the rectangles is exactly the occupied mask and they do not overlap) plus four
-    boundary rectangles just outside the map, so nothing can leave it. Each rectangle is
-    one static ``pymunk.Poly``; ``space.collision_slop = 0.001`` m.
+    (:func:`~astarlab.envs.walls.merge_rectangles`, a compiled greedy maximal-rectangle
+    cover; the union of the rectangles is exactly the occupied mask and they do not
+    overlap) plus four boundary rectangles just outside the map, so nothing can leave it
+    (:func:`~astarlab.envs.walls.build_walls`). Each rectangle is one static
+    ``pymunk.Poly``; ``space.collision_slop = 0.001`` m.
 
 Robot
     A dynamic ``pymunk.Circle`` (radius ``robot_radius``, mass 1 kg, moment of inertia
@@ -87,12 +88,14 @@ import numpy as np
 import pymunk
 from numba import njit
 
+from ..planners.checks import check_number
 from ..planners.geometry import wrap_angle
 from .lidar import build_bins, cast_rays_rotated, min_distance_to_rects, point_rect_distance
 from .people import model as people_model
 from .people.crowd import Crowd
 from .people.params import SocialForceParams
 from .physics import get_angle, get_velocity, set_velocity
+from .walls import build_walls, merge_rectangles
 
 __all__ = ["COLLISION_HUMAN", "COLLISION_ROBOT", "COLLISION_WALL", "World", "merge_rectangles"]
 
@@ -108,59 +111,7 @@ CATEGORY_ROBOT = 0b100
 _CONTACT_MARGIN = 0.01  # m, slack of the contact-free test (see World.step)
 
 
-# ------------------------------------------------------------------ rectangles
-@njit(cache=True)
-def _greedy_rects(occ):
-    """Greedy maximal rectangles, row-major: widest run first, then as tall as possible."""
-    h, w = occ.shape
-    covered = np.zeros((h, w), dtype=np.bool_)
-    out = np.empty((h * w, 4), dtype=np.int64)
-    n = 0
-    for r in range(h):
-        c = 0
-        while c < w:
-            if not occ[r, c] or covered[r, c]:
-                c += 1
-                continue
-            c1 = c
-            while c1 + 1 < w and occ[r, c1 + 1] and not covered[r, c1 + 1]:
-                c1 += 1
-            r1 = r
-            while r1 + 1 < h:
-                ok = True
-                for cc in range(c, c1 + 1):
-                    if not occ[r1 + 1, cc] or covered[r1 + 1, cc]:
-                        ok = False
-                        break
-                if not ok:
-                    break
-                r1 += 1
-            for rr in range(r, r1 + 1):
-                for cc in range(c, c1 + 1):
-                    covered[rr, cc] = True
-            out[n, 0], out[n, 1], out[n, 2], out[n, 3] = r, c, r1, c1
-            n += 1
-            c = c1 + 1
-    return out[:n].copy()
-
-
-def merge_rectangles(occupied: np.ndarray) -> np.ndarray:
-    """Cover the ``True`` cells of ``occupied[row, col]`` with few disjoint rectangles.
-
-    Greedy maximal-rectangle merge (compiled), run row-major and column-major; the cover
-    with fewer rectangles is returned. Rows are ``[row0, col0, row1, col1]`` (inclusive
-    cell indices, ``int64``); their union is exactly the occupied mask.
-    """
-    occ = np.ascontiguousarray(occupied, dtype=np.bool_)
-    if occ.ndim != 2:
-        raise ValueError(f"occupied must be a 2-D array, got shape {occ.shape}")
-    a = _greedy_rects(occ)
-    b = _greedy_rects(np.ascontiguousarray(occ.T))
-    if b.shape[0] < a.shape[0]:
-        a = b[:, [1, 0, 3, 2]].copy()
-    return a
-
-
+# ------------------------------------------------------------- contact test
 @njit(cache=True)
 def _contact_free(x, y, rr, travel, margin, rects, bin_start, bin_items, geom, hs, motion, dt, rcol):
     """Whether no contact is possible this control step (conservative).
@@ -196,17 +147,15 @@ def _contact_free(x, y, rr, travel, margin, rects, bin_start, bin_items, geom, h
 
 
 def _check_arguments(grid, positive: dict, integers: dict) -> None:
-    """Raise unless ``grid`` looks like an OccupancyGrid, the ``positive`` values are positive
-    finite numbers and the ``integers`` positive integers."""
+    """Raise unless ``grid`` looks like an OccupancyGrid, the ``positive`` values are finite
+    numbers > 0 and the ``integers`` integers >= 1 (:func:`~astarlab.planners.checks.check_number`)."""
     for name in ("occupied", "resolution", "origin"):
         if not hasattr(grid, name):
             raise TypeError(f"grid must be an OccupancyGrid (missing attribute {name!r}), got {type(grid)}")
     for name, val in positive.items():
-        if not (isinstance(val, (int, float, np.floating, np.integer)) and math.isfinite(val) and val > 0):
-            raise ValueError(f"{name} must be a positive finite number, got {val!r}")
+        check_number(name, val, minimum=0, strict=True)
     for name, val in integers.items():
-        if not isinstance(val, (int, np.integer)) or val < 1:
-            raise ValueError(f"{name} must be a positive integer, got {val!r}")
+        check_number(name, val, minimum=1, integer=True)
 
 
 # ------------------------------------------------------------------- the world
@@ -251,20 +200,9 @@ class World:
         boundary_thickness: float = 0.5,
         always_velocity_func: bool = False,
     ):
-        _check_arguments(
-            grid,
-            {
-                "robot_radius": robot_radius,
-                "dt": dt,
-                "v_max": v_max,
-                "w_max": w_max,
-                "a_max": a_max,
-                "alpha_max": alpha_max,
-                "human_radius": human_radius,
-                "boundary_thickness": boundary_thickness,
-            },
-            {"substeps": substeps, "human_substeps": human_substeps},
-        )
+        positive = dict(robot_radius=robot_radius, dt=dt, v_max=v_max, w_max=w_max, a_max=a_max)
+        positive.update(alpha_max=alpha_max, human_radius=human_radius, boundary_thickness=boundary_thickness)
+        _check_arguments(grid, positive, {"substeps": substeps, "human_substeps": human_substeps})
         self.grid = grid
         self.robot_radius = float(robot_radius)
         self.dt = float(dt)
@@ -283,16 +221,10 @@ class World:
         x0, x1, y0, y1 = self.extent
 
         # dynamic state (filled by reset)
-        self._v = 0.0
-        self._w = 0.0
-        self._vxy = (0.0, 0.0)
+        self._at_rest()
         self._vf_on = True
         self._no_motion = np.zeros((0, 4))
         self._pose = (0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0)
-        self.time = 0.0
-        self.steps = 0
-        self.collided_obstacle = False
-        self.collided_human = False
         self.crowd = Crowd(
             grid, self.human_radius, self.social_force, self.humans_react_to_robot, self.robot_radius
         )
@@ -306,32 +238,15 @@ class World:
         self.human_bodies = []
 
     def _build_static(self, grid, t: float, bin_size: float | None) -> None:
-        """The static geometry: merged occupied cells + a boundary of thickness ``t``, binned."""
-        occ = np.asarray(grid.occupied, dtype=bool)
-        res = float(grid.resolution)
-        ox, oy = (float(v) for v in grid.origin)
-        cells = merge_rectangles(occ)
-        self.cell_rects = cells
-        rects = np.empty((cells.shape[0], 4))
-        rects[:, 0] = ox + cells[:, 1] * res
-        rects[:, 1] = oy + cells[:, 0] * res
-        rects[:, 2] = ox + (cells[:, 3] + 1) * res
-        rects[:, 3] = oy + (cells[:, 2] + 1) * res
-        x0, y0 = ox, oy
-        x1, y1 = ox + occ.shape[1] * res, oy + occ.shape[0] * res
-        self.extent = (x0, x1, y0, y1)
-        boundary = np.array(
-            [
-                [x0 - t, y0 - t, x1 + t, y0],  # bottom
-                [x0 - t, y1, x1 + t, y1 + t],  # top
-                [x0 - t, y0, x0, y1],  # left
-                [x1, y0, x1 + t, y1],  # right
-            ]
-        )
-        self.obstacle_rects = rects
-        self.rects = np.ascontiguousarray(np.vstack([rects, boundary]))
+        """The static geometry (:func:`~.walls.build_walls`, boundary thickness ``t``), binned."""
+        walls = build_walls(grid, t)
+        self.cell_rects = walls.cell_rects
+        self.extent = walls.extent
+        self.obstacle_rects = walls.obstacle_rects
+        self.rects = walls.rects
         if bin_size is None:
-            bin_size = max(0.5, 4.0 * res)
+            bin_size = max(0.5, 4.0 * float(grid.resolution))
+        x0, x1, y0, y1 = self.extent
         self.bins = build_bins(self.rects, (x0 - t, y0 - t, x1 + t, y1 + t), bin_size)
 
     # ------------------------------------------------------------ public state
@@ -415,6 +330,12 @@ class World:
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.route_fn = route_fn
         self.crowd.set_humans(list(humans), self.rects)
+        self._at_rest()
+        self._build_space(x, y, th)
+        self._update_pose()
+
+    def _at_rest(self) -> None:
+        """Zero command, clock and collision flags (the start of an episode)."""
         self._v = 0.0
         self._w = 0.0
         self._vxy = (0.0, 0.0)
@@ -422,8 +343,6 @@ class World:
         self.steps = 0
         self.collided_obstacle = False
         self.collided_human = False
-        self._build_space(x, y, th)
-        self._update_pose()
 
     # ------------------------------------------------------------ pymunk space
     def _build_space(self, x: float, y: float, th: float) -> None:

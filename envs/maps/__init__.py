@@ -7,7 +7,7 @@ env, the renderer and the scenario generators all load maps through this module.
   by ``scripts/make_lab.py``), loaded once.
 * :func:`crossing_map` -- the 10 m x 6 m room of the ``"crossing"`` scenario, built once.
 * :func:`random_map` -- a procedural floor (corridor, rooms, doors, clutter) of the
-  ``"random"`` scenario, from a seeded generator.
+  ``"random"`` scenario, from a seeded generator (:mod:`astarlab.envs.maps.floor`).
 * :func:`ros_map` -- any ROS ``map_server`` YAML, cached per (resolved path, file mtime).
 * :func:`grid_cache` -- a dict of derived data for one grid object (inflations, components,
   distance fields, ...), dropped when the grid is garbage-collected.
@@ -22,6 +22,8 @@ import weakref
 from pathlib import Path
 
 import numpy as np
+
+from .floor import random_map
 
 __all__ = ["crossing_map", "freeze", "grid_cache", "inflated", "lab_map", "random_map", "ros_map"]
 
@@ -128,139 +130,3 @@ def crossing_map():
             occ |= (xx - px) ** 2 + (yy - py) ** 2 <= pr * pr
         _CROSSING_GRID = freeze(OccupancyGrid.from_array(occ, res, (ox, oy)))
     return _CROSSING_GRID
-
-
-_RANDOM_RES = 0.05
-
-
-def random_map(rng, robot_radius: float = 0.2, safety_margin: float = 0.1):
-    """A procedural floor: a corridor across the map, rooms on both sides with doors to it
-    (and sometimes to their neighbour), clutter kept only if every door stays reachable
-    after inflation by ``robot_radius + safety_margin``."""
-    from scipy import ndimage
-
-    from astarlab.planners import OccupancyGrid
-
-    res = _RANDOM_RES
-    width = float(rng.uniform(8.0, 12.0))
-    height = float(rng.uniform(6.0, 9.0))
-    H, W = int(round(height / res)), int(round(width / res))
-    occ = np.zeros((H, W), dtype=bool)
-    t = 2  # wall thickness, cells (0.1 m)
-    occ[:t, :] = occ[-t:, :] = True
-    occ[:, :t] = occ[:, -t:] = True
-
-    def m2c(v):
-        return int(round(v / res))
-
-    cw = float(rng.uniform(1.2, 1.8))
-    yc = float(rng.uniform(0.42, 0.58)) * height
-    c_lo, c_hi = m2c(yc - cw / 2), m2c(yc + cw / 2)
-    occ[c_lo - t : c_lo, :] = True  # corridor walls
-    occ[c_hi : c_hi + t, :] = True
-    anchors = [((c_lo + c_hi) // 2, t + 9), ((c_lo + c_hi) // 2, W - t - 10)]
-    rooms = []  # (r0, r1, c0, c1) interiors
-    for side in ("below", "above"):
-        r0, r1 = (t, c_lo - t) if side == "below" else (c_hi + t, H - t)
-        x = 0.0
-        walls_x = [0.0]
-        while x < width - 2.0:
-            x += float(rng.uniform(2.0, 3.5))
-            if x > width - 1.8:
-                x = width
-            walls_x.append(min(x, width))
-        walls_x[-1] = width
-        for k in range(len(walls_x) - 1):
-            c0 = max(m2c(walls_x[k]), t) if k == 0 else m2c(walls_x[k])
-            c1 = min(m2c(walls_x[k + 1]), W - t)
-            if k > 0:
-                occ[r0:r1, c0 : c0 + t] = True  # dividing wall
-                c0 += t
-            rooms.append((r0, r1, c0, c1))
-            # door to the corridor
-            dw = m2c(float(rng.uniform(0.8, 1.1)))
-            lo_c, hi_c = c0 + m2c(0.2), c1 - m2c(0.2) - dw
-            dc = int(rng.integers(lo_c, max(lo_c + 1, hi_c)))
-            wall_rows = slice(c_lo - t, c_lo) if side == "below" else slice(c_hi, c_hi + t)
-            occ[wall_rows, dc : dc + dw] = False
-            mid = dc + dw // 2
-            inside = (c_lo - t - 9) if side == "below" else (c_hi + t + 9)
-            anchors.append((int(inside), int(mid)))
-            # door to the previous room, sometimes
-            if k > 0 and rng.random() < 0.5:
-                dh = m2c(float(rng.uniform(0.8, 1.0)))
-                lo_r, hi_r = r0 + m2c(0.2), r1 - m2c(0.2) - dh
-                if hi_r > lo_r:
-                    dr = int(rng.integers(lo_r, hi_r))
-                    occ[dr : dr + dh, c0 - t : c0] = False
-    radius = robot_radius + safety_margin
-    anchors_arr = np.array(anchors)
-    # clutter is tested incrementally: inflation distributes over unions, so the map
-    # inflated with an item is the inflated map OR the item dilated by the same disc
-    # (cells whose centre is within ``radius`` of an item cell's centre, as
-    # OccupancyGrid.inflate)
-    rc = int(radius / res + 1e-9)
-    off = np.arange(-rc, rc + 1)
-    disc = np.sqrt(off[:, None] ** 2 + off[None, :] ** 2) * res <= radius + 1e-9 * max(1.0, radius)
-    infl = OccupancyGrid.from_array(occ, res, (0.0, 0.0)).inflate(radius).occupied
-
-    def connected(inflated_occ):
-        free = ~inflated_occ
-        if not free[anchors_arr[:, 0], anchors_arr[:, 1]].all():
-            return False
-        labels, _ = ndimage.label(free)
-        return len(np.unique(labels[anchors_arr[:, 0], anchors_arr[:, 1]])) == 1
-
-    if not connected(infl):  # doors too close to something; should not happen
-        raise RuntimeError("random_map: the room layout is not connected")
-
-    def try_add(r0, c0, mask):
-        nonlocal infl
-        r1, c1 = r0 + mask.shape[0], c0 + mask.shape[1]
-        R0, R1, C0, C1 = max(0, r0 - rc), min(H, r1 + rc), max(0, c0 - rc), min(W, c1 + rc)
-        big = np.zeros((R1 - R0, C1 - C0), dtype=bool)
-        big[r0 - R0 : r1 - R0, c0 - C0 : c1 - C0] = mask
-        trial = infl.copy()
-        trial[R0:R1, C0:C1] |= ndimage.binary_dilation(big, structure=disc)
-        if connected(trial):
-            occ[r0:r1, c0:c1] |= mask
-            infl = trial
-
-    corridor = (c_lo, c_hi, t, W - t)
-    for r0, r1, c0, c1 in [*rooms, corridor]:
-        is_corridor = (r0, r1, c0, c1) == corridor
-        n_items = int(rng.integers(1, 3)) if is_corridor else int(rng.integers(2, 5))
-        for _ in range(n_items):
-            kind = (
-                "pillar" if is_corridor else str(rng.choice(["desk", "shelf", "pillar"], p=[0.5, 0.25, 0.25]))
-            )
-            if kind == "pillar":
-                rad = float(rng.uniform(0.1, 0.2))
-                cy = float(rng.uniform(r0, r1)) * res
-                cx = float(rng.uniform(c0, c1)) * res
-                pr0, pc0 = max(0, int(cy / res - rad / res) - 1), max(0, int(cx / res - rad / res) - 1)
-                pr1, pc1 = min(H, int(cy / res + rad / res) + 2), min(W, int(cx / res + rad / res) + 2)
-                yy = (np.arange(pr0, pr1)[:, None] + 0.5) * res - cy
-                xx = (np.arange(pc0, pc1)[None, :] + 0.5) * res - cx
-                try_add(pr0, pc0, yy**2 + xx**2 <= rad * rad)
-            else:
-                if kind == "desk":
-                    a, b = m2c(float(rng.uniform(0.6, 1.4))), m2c(float(rng.uniform(0.4, 0.8)))
-                else:
-                    a, b = m2c(float(rng.uniform(0.8, 1.6))), m2c(0.4)
-                if rng.random() < 0.5:
-                    a, b = b, a
-                if r1 - r0 <= b + 1 or c1 - c0 <= a + 1:
-                    continue
-                if kind == "shelf":  # against a wall
-                    if a > b:
-                        rr = r0 if rng.random() < 0.5 else r1 - b
-                        cc = int(rng.integers(c0, c1 - a))
-                    else:
-                        cc = c0 if rng.random() < 0.5 else c1 - a
-                        rr = int(rng.integers(r0, r1 - b))
-                else:
-                    rr = int(rng.integers(r0, r1 - b))
-                    cc = int(rng.integers(c0, c1 - a))
-                try_add(rr, cc, np.ones((b, a), dtype=bool))
-    return OccupancyGrid.from_array(occ, res, (0.0, 0.0))

@@ -281,8 +281,12 @@ def social_force_step(hs, hi, route_pts, t0, dt, nsub, params, rx, ry, rr, rects
         (y_new - y_old)/dt`` (what the kinematic pymunk bodies are given) and the number
         of people newly finished or flagged stuck during this step.
 
-    One long compiled kernel (~250 lines) on purpose: numba inlines the force terms into
-    the per-person loop; split into calls it would be slower and could round differently.
+    Long on purpose (~250 lines): one compiled pass over all people per substep. The force
+    terms (goal, passing, robot, people, walls) share the per-person state (position,
+    velocity, radius, desired direction and speed, wall candidates), so per-force helpers
+    would each pass most of it in and a tuple out; the pieces that stand alone are already
+    helpers (:func:`robot_avoidance`, :func:`gather_rects`, ``_tangent``, ``_clear_ahead``,
+    ``_project_out``, ``_fov_weight``).
     """
     H = hs.shape[0]
     motion = np.empty((H, 4))

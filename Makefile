@@ -45,3 +45,4 @@ lint: install-dev
 
 clean:
 	rm -rf $(VENV) build *.egg-info results .pytest_cache .ruff_cache
+	find . -path ./.venv -prune -o \( -name "*.nbi" -o -name "*.nbc" \) -print -delete

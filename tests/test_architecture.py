@@ -148,3 +148,63 @@ def test_the_layer_check_can_fail(monkeypatch):
     monkeypatch.setattr(Path, "read_text", fake)
     with pytest.raises(AssertionError, match="planners/search.py:1 imports astarlab.envs"):
         test_layers_import_only_downward()
+
+
+# Size rule (issue 12): no file over 600 lines and no function over 60 lines. A numba kernel may be
+# longer when splitting it would cost the compiled loop its inlining; its docstring then says so with
+# the words "Long on purpose" and why.
+MAX_FILE_LINES = 600
+MAX_FUNCTION_LINES = 60
+SIZE_FOLDERS = ("planners", "envs", "agents", "evaluation", "scripts", "benchmarks", "tests")
+
+
+def _size_files():
+    files = [ROOT / "__init__.py", ROOT / "evaluate.py"]
+    for folder in SIZE_FOLDERS:
+        if (ROOT / folder).is_dir():
+            files += sorted((ROOT / folder).rglob("*.py"))
+    return [f for f in files if f.exists()]
+
+
+def _is_kernel(node) -> bool:
+    for d in node.decorator_list:
+        target = d.func if isinstance(d, ast.Call) else d
+        name = target.attr if isinstance(target, ast.Attribute) else getattr(target, "id", "")
+        if name in ("njit", "jit"):
+            return True
+    return False
+
+
+def _size_offences(path: Path, text: str) -> list[str]:
+    rel = path.relative_to(ROOT)
+    out = []
+    n = len(text.splitlines())
+    if n > MAX_FILE_LINES:
+        out.append(f"{rel}: {n} lines (max {MAX_FILE_LINES})")
+    for node in ast.walk(ast.parse(text)):
+        if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        length = node.end_lineno - node.lineno + 1
+        if length <= MAX_FUNCTION_LINES:
+            continue
+        doc = ast.get_docstring(node) or ""
+        if _is_kernel(node) and "Long on purpose" in doc:
+            continue
+        why = ", or a kernel whose docstring says 'Long on purpose' and why" if _is_kernel(node) else ""
+        out.append(f"{rel}:{node.lineno} {node.name}() is {length} lines (max {MAX_FUNCTION_LINES}{why})")
+    return out
+
+
+def test_no_file_or_function_is_too_long():
+    bad = [o for path in _size_files() for o in _size_offences(path, path.read_text())]
+    assert not bad, "too long:\n" + "\n".join(bad)
+
+
+def test_the_size_check_can_fail():
+    body = "\n".join(f"    x{i} = {i}" for i in range(61))
+    long_fn = f"def f():\n{body}\n"
+    assert any("f() is 62 lines" in o for o in _size_offences(ROOT / "x.py", long_fn))
+    kernel = f"@njit(cache=True)\ndef k():\n    \"\"\"Long on purpose: one loop.\"\"\"\n{body}\n"
+    assert not _size_offences(ROOT / "x.py", kernel)
+    assert _size_offences(ROOT / "x.py", kernel.replace("Long on purpose", "Short"))
+    assert any("601 lines" in o for o in _size_offences(ROOT / "x.py", "x = 1\n" * 601))

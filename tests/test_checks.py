@@ -23,6 +23,7 @@ CHECKED_FILES = (
     "agents/collision_monitor.py",
     "agents/base.py",
     "envs/config.py",
+    "envs/world.py",
     "planners/search.py",
     "planners/cells.py",
     "planners/costmap.py",

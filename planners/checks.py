@@ -3,6 +3,7 @@
 
 * :func:`check_number` -- type, finiteness and range of one number, or ``ValueError`` naming the
   parameter, what was expected and what was given.
+* :func:`check_bool` and :func:`check_choice` -- the same for a flag and for one of a few names.
 
 This module imports only the standard library and NumPy; ``import astarlab.planners.checks``
 still runs ``planners/__init__`` (numba), so callers that must stay cheap to import
@@ -15,7 +16,7 @@ import math
 
 import numpy as np
 
-__all__ = ["check_number", "expectation"]
+__all__ = ["check_bool", "check_choice", "check_number", "expectation"]
 
 _INTEGER_TYPES = (int, np.integer)
 _NUMBER_TYPES = (int, float, np.integer, np.floating)
@@ -60,3 +61,21 @@ def check_number(name: str, value, *, minimum=None, maximum=None, strict=False, 
         what = expectation(minimum=minimum, maximum=maximum, strict=strict, integer=integer)
         raise ValueError(f"{name} must be {what}, got {value!r}")
     return number
+
+
+def check_bool(name: str, value) -> bool:
+    """``value`` if it is a ``bool`` (or ``numpy.bool_``); else
+    ``ValueError("<name> must be a bool (true or false), got <value!r>")`` -- ``0``, ``1`` and
+    strings such as ``"yes"`` are not bools here."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be a bool (true or false), got {value!r}")
+    return bool(value)
+
+
+def check_choice(name: str, value, choices, *, what: str = "values"):
+    """``value`` if it is one of ``choices`` (an instance of the choice's type and ``==`` to it); else
+    ``ValueError("<name> must be one of the valid <what>: [...], got <value!r>")``."""
+    choices = tuple(choices)
+    if not any(isinstance(value, type(c)) and value == c for c in choices):
+        raise ValueError(f"{name} must be one of the valid {what}: {list(choices)}, got {value!r}")
+    return value

@@ -22,12 +22,14 @@ The paper's "binarized and corroded" map (Section 3) is :meth:`OccupancyGrid.inf
 
 from __future__ import annotations
 
-import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from . import _mapfiles as MF
+from ._mapfiles import GridFormatError
+from .checks import check_number
 
 __all__ = ["GridFormatError", "OccupancyGrid"]
 
@@ -39,10 +41,6 @@ _MOVINGAI_BLOCKED = frozenset("@OTW")
 _PGM_OCCUPIED = 0
 _PGM_FREE = 254
 _PGM_UNKNOWN = 205
-
-
-class GridFormatError(ValueError):
-    """A map file (or map array) is malformed; the message names the file and the fault."""
 
 
 @dataclass(eq=False)
@@ -68,20 +66,12 @@ class OccupancyGrid:
     source: str | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        occ = np.asarray(self.occupied)
-        if occ.ndim != 2 or occ.shape[0] == 0 or occ.shape[1] == 0:
-            raise GridFormatError(f"occupied must be a non-empty 2-D array, got shape {occ.shape}")
-        self.occupied = np.ascontiguousarray(occ, dtype=bool)
-        res = float(self.resolution)
-        if not math.isfinite(res) or res <= 0:
-            raise GridFormatError(f"resolution must be a positive finite number, got {self.resolution!r}")
-        self.resolution = res
-        ox, oy = (float(v) for v in self.origin)
-        if not (math.isfinite(ox) and math.isfinite(oy)):
-            raise GridFormatError(f"origin must be finite, got {self.origin!r}")
-        self.origin = (ox, oy)
+        self.occupied = _as_mask(self.occupied, "occupied")
+        self.resolution = _grid_number("resolution", self.resolution, minimum=0, strict=True)
+        self.origin = _origin_pair(self.origin)
+        self.origin_yaw = _grid_number("origin_yaw", self.origin_yaw)
         if self.unknown is not None:
-            unk = np.ascontiguousarray(self.unknown, dtype=bool)
+            unk = _as_mask(self.unknown, "unknown")
             if unk.shape != self.occupied.shape:
                 raise GridFormatError(
                     f"unknown mask shape {unk.shape} does not match occupied shape {self.occupied.shape}"
@@ -178,58 +168,63 @@ class OccupancyGrid:
         resolution: float = 1.0,
         origin: tuple[float, float] = (0.0, 0.0),
         unknown=None,
+        *,
+        threshold: float | None = None,
     ) -> OccupancyGrid:
-        """Build a grid from a boolean-like array indexed ``[row, col]`` (row 0 = lowest y)."""
-        return cls(np.asarray(occupied).astype(bool), resolution, tuple(origin), unknown)
+        """Build a grid from an array indexed ``[row, col]`` (row 0 = lowest y).
+
+        ``occupied`` is a ``bool`` array, or a numeric one holding only 0 and 1 (1 = obstacle).
+        Any other numeric map (occupancy probabilities, costs, pixel values) needs an explicit
+        ``threshold``: a cell is occupied where its value is ``> threshold``. NaN is rejected either
+        way; so are non-numeric arrays. ``GridFormatError`` names the argument and the first bad cell.
+        """
+        if threshold is not None:
+            t = _grid_number("threshold", threshold)
+            values = _numeric_array(occupied, "occupied")
+            occupied = values > t
+        return cls(occupied, resolution, origin, unknown)
 
     @classmethod
     def from_movingai(cls, path) -> OccupancyGrid:
         """Read a Moving AI ``.map`` file.
 
-        Passable: ``.`` ``G`` ``S``; blocked: ``@`` ``O`` ``T`` ``W``. CRLF line endings are
-        tolerated. Resolution 1, origin (0, 0); row r is the file's r-th map line and
-        column c its c-th character, so a ``.scen`` problem ``(x, y)`` is cell ``(y, x)``.
-        (Note the rows therefore run downwards in the file's picture.)
+        Passable: ``.`` ``G`` ``S``; blocked: ``@`` ``O`` ``T`` ``W``. CRLF line endings and
+        trailing blanks are tolerated. Resolution 1, origin (0, 0); row r is the file's r-th map line
+        and column c its c-th character, so a ``.scen`` problem ``(x, y)`` is cell ``(y, x)``.
+        (Note the rows therefore run downwards in the file's picture.) Exactly ``height`` map lines
+        of exactly ``width`` characters must follow the ``map`` line (blank lines may end the file);
+        ``GridFormatError`` names the file and the line otherwise.
         """
         path = Path(path)
-        text = _read_text(path)
+        text = MF.read_text(path)
         lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
-        header: dict[str, str] = {}
-        i = 0
-        while i < len(lines):
-            line = lines[i].strip()
-            i += 1
-            if not line:
-                continue
-            if line.lower() == "map":
-                break
-            parts = line.split()
-            if len(parts) != 2:
-                raise GridFormatError(f"{path}: malformed header line {i}: {line!r}")
-            header[parts[0].lower()] = parts[1]
-        else:
-            raise GridFormatError(f"{path}: no 'map' line ends the header")
-        for key in ("height", "width"):
-            if key not in header:
-                raise GridFormatError(f"{path}: header lacks '{key}'")
-        try:
-            h, w = int(header["height"]), int(header["width"])
-        except ValueError as exc:
-            raise GridFormatError(f"{path}: height/width are not integers: {header}") from exc
-        if h <= 0 or w <= 0:
-            raise GridFormatError(f"{path}: height and width must be positive, got {h} x {w}")
-        rows = lines[i : i + h]
-        if len(rows) < h or any(len(r) < w for r in rows):
-            got = sum(1 for r in rows if len(r) >= w)
+        h, w, i = MF.movingai_header(path, lines)
+        body = [ln.rstrip(" \t") for ln in lines[i:]]
+        while body and not body[-1]:
+            body.pop()  # blank lines ending the file
+        if len(body) < h:
             raise GridFormatError(
-                f"{path}: map data shorter than width x height ({w} x {h}): {got} full rows"
+                f"{path}: map data shorter than width x height ({w} x {h}): {len(body)} rows of {h}"
             )
-        chars = np.array([list(r[:w]) for r in rows])
+        if len(body) > h:
+            raise GridFormatError(
+                f"{path}: line {i + h + 1} holds more map data than the header's height {h} "
+                f"({len(body) - h} extra lines)"
+            )
+        rows = body
+        for k, row in enumerate(rows):
+            if len(row) != w:
+                raise GridFormatError(
+                    f"{path}: line {i + k + 1} (map row {k}) has {len(row)} characters, the header's "
+                    f"width is {w}"
+                )
+        chars = np.array([list(r) for r in rows])
         bad = ~np.isin(chars, list(_MOVINGAI_PASSABLE | _MOVINGAI_BLOCKED))
         if bad.any():
             r, c = np.argwhere(bad)[0]
             raise GridFormatError(
-                f"{path}: unknown terrain character {str(chars[r, c])!r} at row {r}, column {c}"
+                f"{path}: unknown terrain character {str(chars[r, c])!r} on line {i + r + 1} (row {r}, "
+                f"column {c}); valid: {''.join(sorted(_MOVINGAI_PASSABLE | _MOVINGAI_BLOCKED))}"
             )
         occupied = np.isin(chars, list(_MOVINGAI_BLOCKED))
         return cls(occupied, 1.0, (0.0, 0.0), source=str(path))
@@ -246,24 +241,32 @@ class OccupancyGrid:
         Keys: ``image``, ``resolution``, ``origin [x, y, yaw]`` (of the lower-left pixel),
         ``negate``, ``occupied_thresh``, ``free_thresh``, optional ``mode`` (``trinary``
         by default; ``scale`` is thresholded the same way; ``raw`` reads pixel values
-        as occupancy percent, 0..100, anything else unknown).
+        as occupancy percent, 0..100, anything else unknown). As in map_server, ``negate`` is 0 or
+        1 (or a YAML bool); a missing ``negate`` / ``occupied_thresh`` / ``free_thresh`` takes
+        map_saver's value (0, 0.65, 0.196). The grid is axis-aligned, so the origin's yaw must be 0
+        (map_server's documentation notes that much of ROS ignores it; here it would misplace
+        every cell). A key that is a near-miss of one of these (``ocupied_thresh``) is an error, other
+        extra keys are ignored. Every fault raises ``GridFormatError`` (``FileNotFoundError`` for a
+        missing file) naming the file, the key and what was expected.
         """
         if unknown not in ("occupied", "free"):
             raise ValueError(f"unknown must be 'occupied' or 'free', got {unknown!r}")
         path = Path(path)
-        meta, resolution, origin, negate, occ_t, free_t, mode = _ros_meta(path, _read_text(path))
-        image_path = Path(str(meta["image"]))
+        meta, resolution, origin, negate, occ_t, free_t, mode = MF.ros_meta(path, MF.read_text(path))
+        image_path = Path(meta["image"])
         if not image_path.is_absolute():
             image_path = path.parent / image_path
-        pixels, maxval = _read_image(image_path)  # top row first
-        occ_img, unk_img = _ros_classify(pixels, maxval, mode, negate, occ_t, free_t)
+        if image_path.is_dir():
+            raise GridFormatError(
+                f"{path}: 'image' must name an image file, got {meta['image']!r}, which is a directory"
+            )
+        pixels, maxval = MF.read_image(image_path)  # top row first
+        occ_img, unk_img = MF.ros_classify(pixels, maxval, mode, negate, occ_t, free_t)
         # Image row 0 is the map's highest y: flip so that grid row 0 is the lowest.
         occ_grid = np.flipud(occ_img)
         unk_grid = np.flipud(unk_img)
         occupied = occ_grid | unk_grid if unknown == "occupied" else occ_grid
-        grid = cls(
-            occupied, resolution, (origin[0], origin[1]), unk_grid, origin[2] if len(origin) > 2 else 0.0
-        )
+        grid = cls(occupied, resolution, (origin[0], origin[1]), unk_grid, origin[2])
         grid.source = str(path)
         return grid
 
@@ -322,9 +325,7 @@ class OccupancyGrid:
         ``distance`` may pass this grid's :meth:`distance_field` when the caller already
         has it, so the transform is not computed twice.
         """
-        radius_m = float(radius_m)
-        if not math.isfinite(radius_m) or radius_m < 0:
-            raise ValueError(f"inflation radius must be a non-negative finite number, got {radius_m}")
+        radius_m = check_number("inflation radius", radius_m, minimum=0)
         out = self.copy()
         if radius_m == 0 or not self.occupied.any():
             return out
@@ -341,151 +342,53 @@ class OccupancyGrid:
 
 
 # --------------------------------------------------------------------- helpers
-def _read_text(path: Path) -> str:
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: map file not found")
-    if not path.is_file():
-        raise GridFormatError(f"{path}: not a regular file")
+def _grid_number(name: str, value, **bounds) -> float:
     try:
-        return path.read_text(encoding="utf-8", errors="strict")
-    except UnicodeDecodeError as exc:
-        raise GridFormatError(f"{path}: not a text file ({exc})") from exc
+        return check_number(name, value, **bounds)
+    except ValueError as exc:
+        raise GridFormatError(str(exc)) from None
 
 
-def _pgm_tokens(data: bytes, path: Path, count: int) -> tuple[list[bytes], int]:
-    """Read ``count`` whitespace-separated header tokens, skipping ``#`` comments.
-
-    Returns the tokens and the offset just past the single whitespace byte that ends the
-    last one (the start of P5 raster data).
-    """
-    tokens: list[bytes] = []
-    i, n = 0, len(data)
-    while len(tokens) < count:
-        while i < n and data[i : i + 1].isspace():
-            i += 1
-        if i >= n:
-            raise GridFormatError(f"{path}: PGM header ends early (found {len(tokens)} of {count} fields)")
-        if data[i : i + 1] == b"#":
-            while i < n and data[i : i + 1] not in (b"\n", b"\r"):
-                i += 1
-            continue
-        j = i
-        while j < n and not data[j : j + 1].isspace() and data[j : j + 1] != b"#":
-            j += 1
-        tokens.append(data[i:j])
-        i = j
-    return tokens, i + 1
-
-
-def _read_image(path: Path) -> tuple[np.ndarray, int]:
-    """Read a map image as a 2-D array (top row first) and its maximum value."""
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: map image not found (named by the YAML's 'image')")
-    data = path.read_bytes()
-    magic = data[:2]
-    if magic in (b"P5", b"P2"):
-        tokens, offset = _pgm_tokens(data, path, 4)
-        try:
-            w, h, maxval = int(tokens[1]), int(tokens[2]), int(tokens[3])
-        except ValueError as exc:
-            raise GridFormatError(f"{path}: malformed PGM header {tokens!r}") from exc
-        if w <= 0 or h <= 0 or not 0 < maxval < 65536:
-            raise GridFormatError(f"{path}: bad PGM size or maxval: {w} x {h}, maxval {maxval}")
-        if magic == b"P5":
-            dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
-            need = w * h * dtype.itemsize
-            raster = data[offset : offset + need]
-            if len(raster) < need:
-                raise GridFormatError(
-                    f"{path}: PGM data shorter than width x height ({w} x {h}): {len(raster)} of {need} bytes"
-                )
-            pixels = np.frombuffer(raster, dtype=dtype).reshape(h, w).astype(np.int64)
-        else:
-            body = data[offset - 1 :]
-            # Strip comments from the ASCII body too.
-            lines = [ln.split(b"#", 1)[0] for ln in body.splitlines()]
-            try:
-                values = np.array(b" ".join(lines).split(), dtype=np.int64)
-            except ValueError as exc:
-                raise GridFormatError(f"{path}: P2 data holds a non-integer value") from exc
-            if values.size < w * h:
-                raise GridFormatError(
-                    f"{path}: PGM data shorter than width x height ({w} x {h}): {values.size} values"
-                )
-            pixels = values[: w * h].reshape(h, w)
-        if pixels.max(initial=0) > maxval:
-            raise GridFormatError(f"{path}: pixel value above maxval {maxval}")
-        return pixels, maxval
+def _origin_pair(origin) -> tuple[float, float]:
+    """``origin`` as a pair of finite floats; ``GridFormatError`` otherwise."""
     try:
-        from PIL import Image
-    except ImportError as exc:  # pragma: no cover - pillow ships with matplotlib
-        raise GridFormatError(f"{path}: not a PGM (P5/P2) image and Pillow is unavailable") from exc
-    try:
-        with Image.open(os.fspath(path)) as im:
-            if im.mode in ("RGBA", "LA"):
-                im = im.convert("LA")
-                arr = np.asarray(im)[..., 0]
-            else:
-                arr = np.asarray(im.convert("L"))
-    except Exception as exc:
-        raise GridFormatError(f"{path}: unreadable map image ({exc})") from exc
-    return arr.astype(np.int64), 255
+        pair = tuple(origin)
+    except TypeError:
+        pair = ()
+    if len(pair) != 2:
+        raise GridFormatError(f"origin must be an (x, y) pair of finite numbers, got {origin!r}")
+    return (_grid_number("origin x", pair[0]), _grid_number("origin y", pair[1]))
 
 
-def _ros_meta(path: Path, text: str):
-    """The checked keys of a map_server YAML: ``(meta, resolution, origin, negate, occupied_thresh,
-    free_thresh, mode)``; ``GridFormatError`` names the file and the fault."""
-    import yaml
-
-    try:
-        meta = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise GridFormatError(f"{path}: not valid YAML: {exc}") from exc
-    if not isinstance(meta, dict):
-        raise GridFormatError(f"{path}: expected a YAML mapping of map_server keys")
-    for key in ("image", "resolution", "origin"):
-        if key not in meta:
-            raise GridFormatError(f"{path}: missing key '{key}'")
-    if not meta["image"]:
-        raise GridFormatError(f"{path}: 'image' names no file")
-    try:
-        resolution = float(meta["resolution"])
-        origin = [float(v) for v in meta["origin"]]
-    except (TypeError, ValueError) as exc:
-        raise GridFormatError(f"{path}: resolution/origin are not numbers: {exc}") from exc
-    if len(origin) not in (2, 3):
-        raise GridFormatError(f"{path}: origin must be [x, y, yaw], got {meta['origin']!r}")
-    if not math.isfinite(resolution) or resolution <= 0:
-        raise GridFormatError(f"{path}: resolution must be positive, got {resolution}")
-    negate = int(meta.get("negate", 0))
-    if negate not in (0, 1):
-        raise GridFormatError(f"{path}: negate must be 0 or 1, got {negate}")
-    occ_t = float(meta.get("occupied_thresh", 0.65))
-    free_t = float(meta.get("free_thresh", 0.196))
-    for name, val in (("occupied_thresh", occ_t), ("free_thresh", free_t)):
-        if not 0.0 <= val <= 1.0:
-            raise GridFormatError(f"{path}: {name} must lie in [0, 1], got {val}")
-    if free_t > occ_t:
-        raise GridFormatError(f"{path}: free_thresh {free_t} exceeds occupied_thresh {occ_t}")
-    mode = str(meta.get("mode", "trinary")).lower()
-    if mode not in ("trinary", "scale", "raw"):
-        raise GridFormatError(f"{path}: unknown mode {mode!r} (trinary, scale or raw)")
-    return meta, resolution, origin, negate, occ_t, free_t, mode
+def _numeric_array(values, name: str) -> np.ndarray:
+    """``values`` as a bool or numeric array without NaN; ``GridFormatError`` names ``name``."""
+    arr = np.asarray(values)
+    if arr.dtype != np.bool_ and not (np.issubdtype(arr.dtype, np.integer)
+                                      or np.issubdtype(arr.dtype, np.floating)):
+        raise GridFormatError(f"{name} must be a bool or numeric array, got dtype {arr.dtype}")
+    if np.issubdtype(arr.dtype, np.floating):
+        nan = np.isnan(arr)
+        if nan.any():
+            where = tuple(int(v) for v in np.argwhere(nan)[0])
+            raise GridFormatError(
+                f"{name} holds NaN (first at index {where}); a map cell is 0/1 or True/False"
+            )
+    return arr
 
 
-def _ros_classify(pixels, maxval, mode, negate, occ_t, free_t):
-    """The occupied and unknown masks of a map_server image (top row first), as Nav2's map_io reads it."""
-    if mode == "raw":
-        valid = pixels <= 100
-        occ_img = valid & (pixels > occ_t * 100.0)
-        free_img = valid & ~occ_img & (pixels < free_t * 100.0)
-        unk_img = ~(occ_img | free_img)
-    else:
-        p = pixels.astype(np.float64) / maxval
-        if not negate:
-            p = 1.0 - p
-        # Nav2 map_io.cpp: `occupied_thresh < occ` -> occupied, `occ < free_thresh` -> free.
-        occ_img = p > occ_t
-        free_img = (~occ_img) & (p < free_t)
-        unk_img = ~(occ_img | free_img)
-    return occ_img, unk_img
+def _as_mask(values, name: str) -> np.ndarray:
+    """A C-contiguous ``bool`` mask from a bool array or one of only 0s and 1s (no truthiness:
+    ``0.1`` or NaN is an error, not an obstacle)."""
+    arr = np.asarray(values)
+    if arr.ndim != 2 or arr.shape[0] == 0 or arr.shape[1] == 0:
+        raise GridFormatError(f"{name} must be a non-empty 2-D array, got shape {arr.shape}")
+    if arr.dtype != np.bool_:
+        arr = _numeric_array(arr, name)
+        bad = (arr != 0) & (arr != 1)
+        if bad.any():
+            where = tuple(int(v) for v in np.argwhere(bad)[0])
+            raise GridFormatError(
+                f"{name} must hold only 0/1 or True/False, got {arr[where]!r} at index {where} "
+                f"(for a numeric map pass threshold= to OccupancyGrid.from_array)"
+            )
+    return np.ascontiguousarray(arr, dtype=bool)

@@ -228,7 +228,7 @@ def test_error_yaml_names_no_image(tmp_path):
 def test_error_threshold_out_of_range(tmp_path, key):
     _write_pgm(tmp_path, b"P5\n1 1\n255\n\x00")
     y = _write_yaml(tmp_path, **{key: "1.5"})
-    with pytest.raises(GridFormatError, match=rf"m\.yaml: {key} must lie in \[0, 1\], got 1.5"):
+    with pytest.raises(GridFormatError, match=rf"m\.yaml: '{key}' must be a finite number in \[0, 1\], got 1.5"):
         OccupancyGrid.from_ros_yaml(y)
 
 
@@ -270,9 +270,9 @@ def test_error_movingai_short_and_malformed(tmp_path):
 def test_error_bad_array_and_radius():
     with pytest.raises(GridFormatError, match="non-empty 2-D"):
         OccupancyGrid.from_array(np.zeros(5))
-    with pytest.raises(GridFormatError, match="resolution must be a positive"):
+    with pytest.raises(GridFormatError, match="resolution must be a finite number > 0, got 0"):
         OccupancyGrid.from_array(np.zeros((2, 2)), resolution=0)
-    with pytest.raises(ValueError, match="inflation radius must be a non-negative"):
+    with pytest.raises(ValueError, match="inflation radius must be a finite number >= 0, got -1"):
         OccupancyGrid.from_array(np.zeros((2, 2))).inflate(-1)
 
 

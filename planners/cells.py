@@ -9,7 +9,6 @@
 
 from __future__ import annotations
 
-import math
 import operator
 
 import numpy as np
@@ -38,6 +37,8 @@ def check_cell(grid: OccupancyGrid, cell, name: str, *, need_free: bool = True) 
     """Validate a ``(row, col)`` cell; ``ValueError`` names ``name`` and the fault."""
     try:
         r, c = cell
+        if isinstance(r, (bool, np.bool_)) or isinstance(c, (bool, np.bool_)):
+            raise TypeError("a bool is not a cell index")
         r = operator.index(r)
         c = operator.index(c)
     except (TypeError, ValueError):
@@ -76,12 +77,19 @@ def as_cells(grid: OccupancyGrid, cells) -> np.ndarray:
 
 def _xy(v, name: str) -> tuple[float, float]:
     try:
-        x, y = (float(t) for t in v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a world (x, y) pair of numbers, got {v!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ValueError(f"{name} must be finite, got {v!r}")
-    return x, y
+        pair = tuple(v)
+    except TypeError:
+        pair = ()
+    numbers = len(pair) == 2 and all(
+        isinstance(t, (int, float, np.integer, np.floating)) and not isinstance(t, (bool, np.bool_))
+        for t in pair
+    )
+    if not numbers:
+        raise ValueError(f"{name} must be a world (x, y) pair of numbers, got {v!r}")
+    try:
+        return check_number(f"{name} x", pair[0]), check_number(f"{name} y", pair[1])
+    except ValueError as exc:
+        raise ValueError(f"{name} must be finite, got {v!r} ({exc})") from None
 
 
 def planning_cells(grid: OccupancyGrid, start_xy, goal_xy, robot_radius: float = 0.0):

@@ -25,6 +25,7 @@ __all__ = [
     "default_config",
     "episode_config",
     "make_config",
+    "check_no_tunnelling",
     "validate_config",
 ]
 
@@ -137,8 +138,29 @@ def validate_config(cfg: dict) -> None:
             f"config 'lidar_min_range' ({cfg['lidar_min_range']}) must be below "
             f"'lidar_range' ({cfg['lidar_range']})"
         )
+    check_no_tunnelling(cfg["v_max"], cfg["dt"], cfg["substeps"], cfg["robot_radius"], prefix="config ")
     _check_human_options(cfg)
     _check_scenario_and_render(cfg)
+
+
+def check_no_tunnelling(v_max, dt, substeps, robot_radius, prefix: str = "") -> None:
+    """Raise ``ValueError`` unless the robot travels less than its radius per physics step.
+
+    pymunk detects contacts between discrete substeps; a robot that moves
+    ``v_max * dt / substeps >= robot_radius`` in one substep could put its centre past a
+    wall's near face (or clear a thin wall) without a contact being seen, and leave the map.
+    Under the bound the centre never enters an obstacle, so every contact is seen and
+    resolved on the side it came from.
+    """
+    step = float(v_max) * float(dt) / int(substeps)
+    if not step < float(robot_radius):
+        need = int(math.floor(float(v_max) * float(dt) / float(robot_radius))) + 1
+        raise ValueError(
+            f"{prefix}'v_max' * 'dt' / 'substeps' must be < 'robot_radius' (the robot may travel "
+            f"less than its radius per physics step, or it could pass through walls), got "
+            f"{v_max} * {dt} / {substeps} = {step:g} m >= {robot_radius} m; "
+            f"use substeps >= {need} (or a lower v_max / dt)"
+        )
 
 
 def _check_human_options(cfg: dict) -> None:

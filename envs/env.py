@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -13,10 +14,17 @@ from . import scenarios as _sc
 from .config import RENDER_MODES, default_config, episode_config, make_config
 from .reward import GeodesicPotential, Reward, geodesic_field, min_gap
 
-__all__ = ["AStarLabEnv", "OUTCOMES", "default_config"]
+__all__ = ["AStarLabEnv", "EpisodeEnded", "OUTCOMES", "default_config"]
 
 OUTCOMES = ("running", "success", "collision_obstacle", "collision_human", "timeout")
 GOAL_DISTANCE_CAP = 30.0
+
+
+class EpisodeEnded(gym.error.ResetNeeded, RuntimeError):
+    """``step()`` after the episode ended (terminated or truncated): call ``reset()`` first.
+
+    A :class:`gymnasium.error.ResetNeeded` (what ``OrderEnforcing`` raises for a step before
+    any reset) and a :class:`RuntimeError`."""
 
 
 def _human_specs(humans) -> list:
@@ -37,6 +45,23 @@ def _human_specs(humans) -> list:
             )
         specs.append(h)
     return specs
+
+
+def _warn_if_crowd_short(cfg: dict, placed: int) -> None:
+    """Warn when the scenario placed fewer people than ``num_humans`` asked for."""
+    asked = int(cfg["num_humans"])
+    if placed < asked:
+        hr = float(cfg["human_radius"])
+        near = max(float(cfg["human_min_start_distance"]), hr + float(cfg["robot_radius"]) + 0.1)
+        warnings.warn(
+            f"AStarLab-v0: placed {placed} of the {asked} people asked for (num_humans={asked}): "
+            f"no more fit in the robot's part of the {cfg['scenario']!r} map with "
+            f"human_radius={hr:g} m, {2 * hr + 0.2:g} m apart and at least "
+            f"{near:g} m from the robot's start; "
+            f"info['num_humans'] is the number placed",
+            UserWarning,
+            stacklevel=3,
+        )
 
 
 class AStarLabEnv(gym.Env):
@@ -74,7 +99,8 @@ class AStarLabEnv(gym.Env):
     ``Dict`` of float32 boxes:
 
     * ``"lidar"``, shape ``(lidar_beams,)``, bounds [0, 1]: ranges / ``lidar_range``
-      (no return = 1.0);
+      (no return = 1.0; the ratio is taken in float64 and clipped to [0, 1] before the
+      cast, so every part of every observation lies in ``observation_space``);
     * ``"goal"``, shape ``(2,)``, bounds [0, 30] x [-pi, pi]: Euclidean distance to the
       goal (m, capped at 30) and its bearing (rad) in the robot frame;
     * ``"velocity"``, shape ``(2,)``, bounds [-v_max, v_max] x [-w_max, w_max]: the
@@ -110,7 +136,11 @@ class AStarLabEnv(gym.Env):
     ``min_goal_distance`` apart; people at their routes' starts, at least
     ``human_min_start_distance`` from the robot. ``"crossing"`` always starts at
     (-4, 0) heading +x with the goal at (4, 0) and has exactly its one scripted person
-    (``num_humans`` is ignored there). ``reset(options=...)`` can fix
+    (``num_humans`` is ignored there). When fewer people fit than ``num_humans`` asks
+    for (the robot's part of the map is full at the people's spacing, or ``human_radius``
+    is too wide for its passages), the env places those that fit, warns (a
+    ``UserWarning`` saying how many were placed of how many asked) and reports the count
+    in ``info["num_humans"]``. ``reset(options=...)`` can fix
     ``"start"`` ``(x, y, theta)``, ``"goal"`` ``(x, y)``, ``"humans"`` (a list of
     :class:`~astarlab.envs.scenarios.HumanSpec`, ``[]`` for none), ``"scenario"`` and
     any config key except the space-defining ones (``lidar_beams``, ``v_max``,
@@ -124,13 +154,18 @@ class AStarLabEnv(gym.Env):
     * Truncation: after ``max_episode_seconds`` of simulated time (60 s = 600 steps),
       enforced by the env itself (``info["outcome"] == "timeout"``); the registration
       adds no ``TimeLimit`` wrapper.
+    * ``step()`` after the episode ended (terminated or truncated) raises
+      :class:`EpisodeEnded` (a :class:`gymnasium.error.ResetNeeded` and a
+      ``RuntimeError``): call ``reset()``. Gymnasium's and SB3's vector envs reset
+      finished sub-envs themselves.
 
     ``info`` holds ``"outcome"`` (``"running"``, ``"success"``, ``"collision_obstacle"``,
     ``"collision_human"``, ``"timeout"``), ``"is_success"``, ``"pose"`` ``(x, y,
     theta)``, ``"velocity"`` ``(v, w)``, ``"goal"`` ``(x, y)``, ``"time"`` (simulated s),
     ``"step"``, ``"geodesic_distance"``, ``"min_obstacle_distance"`` and
     ``"min_human_distance"`` (robot surface to the nearest wall / person surface, m;
-    ``inf`` without people) and ``"reward_terms"``. Nothing in it depends on wall-clock
+    ``inf`` without people), ``"num_humans"`` (people in the episode) and
+    ``"reward_terms"``. Nothing in it depends on wall-clock
     time.
 
     ## Arguments
@@ -151,11 +186,21 @@ class AStarLabEnv(gym.Env):
     ``goal_tolerance``, the ``reward_*`` weights, ``intrusion_distance``,
     ``distance_field_cell``, ``render_mode`` (``None``, ``"rgb_array"``, ``"human"``) and
     ``render_size`` (longest side of a frame, px). Unknown keys and bad values raise
-    ``ValueError`` naming them.
+    ``ValueError`` naming them. The robot may travel less than its radius per physics
+    step, ``v_max * dt / substeps < robot_radius`` (else it could jump through a wall
+    between two collision checks); the error names the bound and the ``substeps`` that
+    would do.
 
     ## Version History
 
     * v0: Initial version.
+    * v0 (issue 13, same id; same dynamics): the lidar ratio is taken in float64 and
+      clipped to the declared [0, 1] (float32 factors gave readings of 1.0000001 and
+      could differ in the last bit); ``step()`` after the end
+      raises :class:`EpisodeEnded` instead of simulating on; configs that could tunnel
+      (``v_max * dt / substeps >= robot_radius``) are rejected; a crowd that does not fit
+      warns and ``info["num_humans"]`` gives the count placed; a ROS map's cache is keyed
+      on the YAML and its image.
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 10}
@@ -253,6 +298,8 @@ class AStarLabEnv(gym.Env):
         )
         if "humans" in extra:
             scenario.humans = _human_specs(extra["humans"])
+        elif cfg["scenario"] != "crossing":
+            _warn_if_crowd_short(cfg, len(scenario.humans))
         grid = scenario.grid
         radius = float(cfg["robot_radius"])
         cg, (field, cap) = geodesic_field(grid, scenario.goal, radius, float(cfg["distance_field_cell"]))
@@ -301,7 +348,10 @@ class AStarLabEnv(gym.Env):
             r = np.clip(
                 r + self._noise_rng.normal(0.0, self._noise, r.shape[0]), self._range_min, self._range
             )
-        lidar = np.multiply(r, self._inv_range, dtype=np.float32)
+        # float64 ratio clipped to the Box's [0, 1] before the cast: float32 factors could
+        # round the no-return reading to 1.0000001 (e.g. lidar_range=0.85); rounding to
+        # float32 is monotone, so a value <= 1.0 stays <= 1.0
+        lidar = np.minimum(r * self._inv_range, 1.0).astype(np.float32)
         self._last_ranges = r
         x, y, th = world.robot_pose
         dx = self.goal[0] - x
@@ -336,6 +386,7 @@ class AStarLabEnv(gym.Env):
             "geodesic_distance": self._phi,
             "min_obstacle_distance": world.nearest_obstacle_distance(),
             "min_human_distance": self._dh,
+            "num_humans": world.num_humans,
             "reward_terms": terms
             if terms is not None
             else {"progress": 0.0, "success": 0.0, "collision": 0.0, "time": 0.0, "intrusion": 0.0},
@@ -344,6 +395,11 @@ class AStarLabEnv(gym.Env):
     def step(self, action):
         if not self._ready:
             raise RuntimeError("AStarLabEnv.step called before reset()")
+        if self._done:
+            raise EpisodeEnded(
+                f"AStarLabEnv.step called after the episode ended (outcome "
+                f"{self.last_info['outcome']!r} at step {self._steps}); call reset() first"
+            )
         try:
             a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
             if a.shape != (2,):
@@ -376,6 +432,7 @@ class AStarLabEnv(gym.Env):
             terminated = False
             outcome = "timeout" if self._steps >= self._max_steps else "running"
         truncated = outcome == "timeout"
+        self._done = terminated or truncated
         reward, terms = self._reward.step(self._phi, phi, dh, outcome)
         self._phi = phi
         info = self._make_info(outcome, success, terms)

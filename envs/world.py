@@ -24,7 +24,8 @@ Robot
     contact solver (writing ``body.velocity`` before ``Space.step`` instead would skip
     the solver's correction and let a fast body tunnel). Against a wall the solver
     removes the velocity component into it, so the robot slides (zero friction).
-    Penetration stays at a few millimetres (about ``v dt / substeps``).
+    Penetration stays at a few millimetres (about ``v dt / substeps``); no tunnelling:
+    ``v_max * dt / substeps < robot_radius`` is required (the centre never enters a wall).
     :attr:`World.robot_velocity` reports the limited command (wheel odometry), not the
     contact-corrected motion.
 
@@ -74,9 +75,8 @@ Determinism and pickling
     save the solver's internal bias velocity.
 
 pymunk
-    Public pymunk API only, except the direct velocity and angle calls of
-    :mod:`astarlab.envs.physics` (the one module that touches pymunk's private cffi
-    layer; it checks the installed pymunk version at import).
+    Public API only, except the velocity and angle calls of :mod:`astarlab.envs.physics`
+    (the one module touching pymunk's private cffi layer; it checks pymunk's version).
 """
 
 from __future__ import annotations
@@ -90,6 +90,7 @@ from numba import njit
 
 from ..planners.checks import check_number
 from ..planners.geometry import wrap_angle
+from .config import check_no_tunnelling
 from .lidar import build_bins, cast_rays_rotated, min_distance_to_rects, point_rect_distance
 from .people import model as people_model
 from .people.crowd import Crowd
@@ -147,8 +148,8 @@ def _contact_free(x, y, rr, travel, margin, rects, bin_start, bin_items, geom, h
 
 
 def _check_arguments(grid, positive: dict, integers: dict) -> None:
-    """Raise unless ``grid`` looks like an OccupancyGrid, the ``positive`` values are finite
-    numbers > 0 and the ``integers`` integers >= 1 (:func:`~astarlab.planners.checks.check_number`)."""
+    """Raise unless ``grid`` looks like an OccupancyGrid, ``positive`` values are numbers > 0,
+    ``integers`` integers >= 1 (``check_number``) and the robot cannot tunnel (``check_no_tunnelling``)."""
     for name in ("occupied", "resolution", "origin"):
         if not hasattr(grid, name):
             raise TypeError(f"grid must be an OccupancyGrid (missing attribute {name!r}), got {type(grid)}")
@@ -156,6 +157,7 @@ def _check_arguments(grid, positive: dict, integers: dict) -> None:
         check_number(name, val, minimum=0, strict=True)
     for name, val in integers.items():
         check_number(name, val, minimum=1, integer=True)
+    check_no_tunnelling(positive["v_max"], positive["dt"], integers["substeps"], positive["robot_radius"])
 
 
 # ------------------------------------------------------------------- the world

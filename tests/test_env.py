@@ -135,10 +135,11 @@ def test_spaces_types_and_info(lab_env):
     np.testing.assert_allclose(env.lidar_angles, -np.pi + 2 * np.pi * np.arange(360) / 360)
     keys = {
         "outcome", "is_success", "pose", "velocity", "goal", "time", "step", "geodesic_distance",
-        "min_obstacle_distance", "min_human_distance", "reward_terms",
+        "min_obstacle_distance", "min_human_distance", "num_humans", "reward_terms",
     }  # fmt: skip
     assert set(info) == keys
     assert info["outcome"] == "running" and info["step"] == 0 and info["time"] == 0.0
+    assert type(info["num_humans"]) is int and info["num_humans"] == len(env.human_positions()) == 5
     for _ in range(5):
         obs, r, term, trunc, info = env.step(env.action_space.sample())
         assert obs in env.observation_space
@@ -228,7 +229,7 @@ def test_reset_seed_reproduces_people(lab_env):
 
 def test_pickle_round_trip_continues_identically(lab_env):
     env = lab_env
-    env.reset(seed=5)
+    env.reset(seed=0)  # runs all 25 steps (seed 5 ended in a collision at step 7)
     for _ in range(5):
         env.step(np.array([0.5, 0.2], np.float32))
     clone = pickle.loads(pickle.dumps(env))
@@ -236,6 +237,12 @@ def test_pickle_round_trip_continues_identically(lab_env):
         act = np.array([0.6, -0.3 + 0.03 * t], np.float32)
         r1, r2 = env.step(act), clone.step(act)
         assert _equal(r1[0], r2[0]) and r1[1:4] == r2[1:4] and _equal(r1[4], r2[4]), t
+        if r1[2] or r1[3]:  # ended (both): stepping on is an error for both
+            for e in (env, clone):
+                with pytest.raises(RuntimeError, match="after the episode ended"):
+                    e.step(act)
+            break
+    assert t == 19 and not (r1[2] or r1[3])
     fresh = pickle.loads(pickle.dumps(AStarLabEnv(num_humans=1)))
     assert fresh.reset(seed=0)[0] in fresh.observation_space
 

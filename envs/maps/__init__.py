@@ -8,7 +8,8 @@ env, the renderer and the scenario generators all load maps through this module.
 * :func:`crossing_map` -- the 10 m x 6 m room of the ``"crossing"`` scenario, built once.
 * :func:`random_map` -- a procedural floor (corridor, rooms, doors, clutter) of the
   ``"random"`` scenario, from a seeded generator (:mod:`astarlab.envs.maps.floor`).
-* :func:`ros_map` -- any ROS ``map_server`` YAML, cached per (resolved path, file mtime).
+* :func:`ros_map` -- any ROS ``map_server`` YAML, cached per (resolved path, mtime, size)
+  of the YAML and of its image.
 * :func:`grid_cache` -- a dict of derived data for one grid object (inflations, components,
   distance fields, ...), dropped when the grid is garbage-collected.
 * :func:`inflated` -- ``grid.inflate(radius)``, cached per grid object.
@@ -52,9 +53,31 @@ def lab_map():
     return _LAB_GRID
 
 
+def _file_key(path: Path) -> tuple:
+    """``(resolved path, mtime in ns, size)`` of ``path`` (raises ``OSError``)."""
+    st = path.stat()
+    return (str(path.resolve()), st.st_mtime_ns, st.st_size)
+
+
+def _image_key(yaml_path: Path) -> tuple | None:
+    """:func:`_file_key` of the image the YAML names, or ``None`` when the YAML or the image
+    cannot be read (the loader then raises its own error)."""
+    import yaml
+
+    try:
+        meta = yaml.safe_load(yaml_path.read_text())
+        image = Path(str(meta["image"]))
+        if not image.is_absolute():
+            image = yaml_path.parent / image
+        return _file_key(image)
+    except Exception:  # noqa: BLE001 -- any unreadable YAML / image: the loader names it
+        return None
+
+
 def ros_map(path_str: str):
     """The ROS ``map_server`` map at ``path_str`` (a YAML path; ``~`` expanded), cached per
-    (resolved path, modification time) -- at most 9 maps, then the cache is cleared.
+    (resolved path, modification time, size) of both the YAML and the image it names, so
+    rewriting either reloads the map -- at most 9 maps, then the cache is cleared.
 
     Raises ``ValueError`` (``"scenario 'ros:<path>': ..."``) when the YAML or its image
     cannot be read."""
@@ -62,7 +85,7 @@ def ros_map(path_str: str):
 
     path = Path(path_str).expanduser()
     try:
-        key = (str(path.resolve()), path.stat().st_mtime_ns)
+        key = (_file_key(path), _image_key(path))
     except OSError as exc:
         raise ValueError(f"scenario 'ros:{path_str}': cannot read the map YAML ({exc})") from exc
     grid = _ROS_GRIDS.get(key)
@@ -71,9 +94,11 @@ def ros_map(path_str: str):
             grid = OccupancyGrid.from_ros_yaml(path)
         except (OSError, ValueError) as exc:
             raise ValueError(f"scenario 'ros:{path_str}': unreadable map: {exc}") from exc
-        if len(_ROS_GRIDS) > 8:
-            _ROS_GRIDS.clear()
-        grid = _ROS_GRIDS.setdefault(key, freeze(grid))
+        grid = freeze(grid)
+        if key[1] is not None:  # an image this module could not stat is never cached
+            if len(_ROS_GRIDS) > 8:
+                _ROS_GRIDS.clear()
+            grid = _ROS_GRIDS.setdefault(key, grid)
     return grid
 
 

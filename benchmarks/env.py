@@ -86,7 +86,9 @@ def bench_parts(env, n: int = 400, repeats: int = 7) -> dict:
     """Microseconds per call of the pieces of a step (best of ``repeats`` interleaved blocks,
     so that the env and its world are timed under the same machine load)."""
     u = env.unwrapped
-    u.reset(seed=1, options={"start": (1.17, 0.34, 0.0), "goal": (0.05, -2.88)})
+    # standing still for 2 * repeats * n steps: no time limit (step() after an end raises);
+    # the people (seeded, deterministic) never reach the robot there
+    u.reset(seed=1, options={"start": (1.17, 0.34, 0.0), "goal": (0.05, -2.88), "max_episode_seconds": 1e6})
     w = u.world
     ang = u.lidar_angles
     rmin, rmax = u.config["lidar_min_range"], u.config["lidar_range"]

@@ -1,4 +1,4 @@
-"""Train a PPO or SAC policy on ``AStarLab-v0`` with Stable-Baselines3.
+"""Train a PPO or SAC policy on ``astarlab:AStarLab-v0`` with Stable-Baselines3.
 
 Usage::
 
@@ -8,7 +8,8 @@ Usage::
 
 What it does:
 
-* builds ``--n-envs`` copies of ``AStarLab-v0`` with :func:`stable_baselines3.common.env_util.make_vec_env`
+* builds ``--n-envs`` copies of ``astarlab:AStarLab-v0`` (the qualified id: the workers import astarlab
+  through ``gym.make``) with :func:`stable_baselines3.common.env_util.make_vec_env`
   (``SubprocVecEnv`` when ``--n-envs > 1``, else ``DummyVecEnv``), environment ``i`` seeded with ``seed + i``
   at its first reset (later resets continue that RNG stream);
 * with ``--subgoal`` (the default) wraps every environment (training, evaluation, held-out) in

@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-ENV_ID = "AStarLab-v0"
+ENV_ID = "astarlab:AStarLab-v0"  # qualified: SubprocVecEnv workers import astarlab through gym.make itself
 EVAL_SEED_BASE = 500_000
 HELDOUT_SEED_BASE = 1_000_000
 BC_SEED_BASE = 2_000_000
@@ -21,8 +21,6 @@ def make_env(env_id: str = ENV_ID, config: dict | None = None, subgoal: dict | N
     its keyword arguments) unless ``subgoal`` is None; a module-level function so SubprocVecEnv workers
     can unpickle it."""
     import gymnasium as gym
-
-    import astarlab  # noqa: F401  (registers AStarLab-v0 in worker processes)
 
     env = gym.make(env_id, config=dict(config or {}))
     if subgoal is not None:

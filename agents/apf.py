@@ -55,9 +55,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..planners.checks import check_number
 from ..planners.geometry import wrap_angle
 from .base import Agent
+from .params import Choice, Number, Seed
 
 __all__ = ["APFAgent"]
 
@@ -88,18 +88,19 @@ class APFAgent(Agent):
         "random_walk_period": 1.5,
         "seed": None,
     }
+    # Every parameter is a number >= 0 but these (checked when the agent is built).
+    RULES: ClassVar[dict[str, Any]] = {
+        **{key: Number(minimum=0) for key in PARAMS},
+        "k_att": Number(minimum=0, strict=True),  # the speed scales with |F| / (k_att * d_star)
+        "d_star": Number(minimum=0, strict=True),
+        "rho_0": Number(minimum=0, strict=True),
+        "sectors": Number(minimum=1, integer=True),
+        "escape": Choice(("wall_follow", "random_walk"), "escapes"),
+        "seed": Seed,
+    }
 
     def __init__(self, env, **params):
         super().__init__(env, **params)
-        p = self.params
-        if p["escape"] not in ("wall_follow", "random_walk"):
-            raise ValueError(f"escape must be 'wall_follow' or 'random_walk', got {p['escape']!r}")
-        for key, val in p.items():
-            if key in ("escape", "seed"):
-                continue
-            check_number(f"parameter {key}", val, minimum=0)
-        if p["rho_0"] <= 0 or p["d_star"] <= 0 or int(p["sectors"]) < 1:
-            raise ValueError("rho_0 and d_star must be > 0 and sectors >= 1")
         self.mode = "descend"
 
     def _reset(self, obs, info) -> None:

@@ -18,8 +18,10 @@ Interface:
   ``None``), ``replans`` (count), ``planning_time`` (cumulative seconds spent planning,
   ``time.perf_counter``; it never goes into the env's ``info``).
 
-Parameters are declared in a class's ``PARAMS`` (name -> default); an unknown one raises a
-``ValueError`` listing the valid ones.
+Parameters are declared in a class's ``PARAMS`` (name -> default) and checked by its ``RULES``
+(name -> a rule of :mod:`astarlab.agents.params`: type and range) when the agent is built; an
+unknown parameter raises a ``ValueError`` listing the valid ones, a bad value one naming the
+parameter and what was expected. Every built-in agent has a rule for every parameter.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ import copy
 from typing import Any, ClassVar
 
 import numpy as np
+
+from .params import Seed, check_params
 
 __all__ = ["Agent", "RandomAgent", "unwrap_env"]
 
@@ -47,6 +51,7 @@ class Agent:
 
     name: ClassVar[str] = "agent"
     PARAMS: ClassVar[dict[str, Any]] = {}
+    RULES: ClassVar[dict[str, Any]] = {}
 
     def __init__(self, env, **params):
         self.env = env
@@ -69,6 +74,7 @@ class Agent:
             )
         out = dict(cls.PARAMS)
         out.update(params)
+        check_params(out, cls.RULES)
         return out
 
     # ------------------------------------------------------------- env views
@@ -153,6 +159,7 @@ class RandomAgent(Agent):
 
     name = "random"
     PARAMS: ClassVar[dict[str, Any]] = {"seed": None}
+    RULES: ClassVar[dict[str, Any]] = {"seed": Seed}
 
     def __init__(self, env, **params):
         super().__init__(env, **params)

@@ -26,9 +26,11 @@ import math
 
 import numpy as np
 
+from ..planners.checks import check_number
 from .controller import field_at
+from .params import Number, check_params
 
-__all__ = ["DEFAULTS", "CollisionMonitor", "time_to_collision"]
+__all__ = ["DEFAULTS", "RULES", "CollisionMonitor", "time_to_collision"]
 
 DEFAULTS = {
     "time_before_collision": 1.2,
@@ -40,6 +42,9 @@ DEFAULTS = {
     "backoff_clear_dist": 0.3,
     "backoff_speed": 0.1,
 }
+# Every parameter is a finite number >= 0 (times in seconds, distances in metres, a speed in m/s;
+# 0 switches a rule off).
+RULES = {key: Number(minimum=0) for key in DEFAULTS}
 
 
 class CollisionMonitor:
@@ -50,6 +55,10 @@ class CollisionMonitor:
         if unknown:
             raise ValueError(f"unknown collision monitor parameters {sorted(unknown)}")
         p = {**DEFAULTS, **params}
+        check_params(p, RULES)
+        robot_radius = check_number("robot_radius", robot_radius, minimum=0)
+        dt = check_number("dt", dt, minimum=0, strict=True)
+        lidar_range = check_number("lidar_range", lidar_range, minimum=0, strict=True)
         self.time_before_collision = p["time_before_collision"]
         self.collision_margin = p["collision_margin"]
         self.stop_dist = p["stop_dist"]

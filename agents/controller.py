@@ -57,10 +57,10 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit
 
-from ..planners.checks import check_number
 from ..planners.geometry import wrap_angle
+from .params import Flag, Number
 
-__all__ = ["RPPParams", "RegulatedPurePursuit", "chord_clearance", "field_at", "point_at"]
+__all__ = ["RPP_RULES", "RPPParams", "RegulatedPurePursuit", "chord_clearance", "field_at", "point_at"]
 
 _NO_STAMP = np.zeros((1, 1))
 
@@ -95,25 +95,35 @@ class RPPParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            val = getattr(self, f.name)
-            if f.type in (bool, "bool"):
-                if not isinstance(val, (bool, np.bool_)):
-                    raise ValueError(f"RPP parameter {f.name} must be a bool, got {val!r}")
-                continue
-            setattr(self, f.name, check_number(f"RPP parameter {f.name}", val, minimum=0))
-        if self.desired_linear_vel <= 0 or self.max_angular_vel <= 0:
-            raise ValueError("desired_linear_vel and max_angular_vel must be > 0")
+            RPP_RULES[f.name].check(f"RPP parameter {f.name}", getattr(self, f.name))
+            if not isinstance(getattr(self, f.name), (bool, np.bool_)):
+                setattr(self, f.name, float(getattr(self, f.name)))
         if not self.min_lookahead_dist <= self.max_lookahead_dist:
             raise ValueError(
                 f"min_lookahead_dist {self.min_lookahead_dist} exceeds max_lookahead_dist "
                 f"{self.max_lookahead_dist}"
             )
-        if self.lookahead_dist <= 0 or self.regulated_linear_scaling_min_radius <= 0:
-            raise ValueError("lookahead_dist and regulated_linear_scaling_min_radius must be > 0")
 
     @classmethod
     def names(cls) -> list[str]:
         return [f.name for f in fields(cls)]
+
+
+# The rule of each RPPParams field (checked at construction): flags are bools, every number is
+# finite and >= 0; speeds, the look-ahead and the scaling radius > 0 (they divide or bound the
+# motion), min_clearance_lookahead_dist > 0 (the carrot shrinks towards it by factors of 0.8), the
+# rotate-to-heading angle in [0, pi].
+RPP_RULES = {
+    f.name: Flag() if f.type in (bool, "bool") else Number(minimum=0) for f in fields(RPPParams)
+}
+RPP_RULES.update(
+    desired_linear_vel=Number(minimum=0, strict=True),
+    max_angular_vel=Number(minimum=0, strict=True),
+    lookahead_dist=Number(minimum=0, strict=True),
+    regulated_linear_scaling_min_radius=Number(minimum=0, strict=True),
+    min_clearance_lookahead_dist=Number(minimum=0, strict=True),
+    rotate_to_heading_min_angle=Number(minimum=0, maximum=math.pi),
+)
 
 
 # ----------------------------------------------------------------- compiled geometry

@@ -40,6 +40,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..planners.checks import check_number
 from ..planners.grid import OccupancyGrid
 
 __all__ = ["DynamicCostmap", "nearest_free", "path_blocked"]
@@ -291,6 +292,16 @@ class DynamicCostmap:
         static_memory: float = 30.0,
         track_match_dist: float = 0.15,
     ):
+        if not isinstance(static_map, OccupancyGrid):
+            raise TypeError(f"static_map must be an OccupancyGrid, got {type(static_map).__name__}")
+        for name, val in (("robot_radius", robot_radius), ("safety_margin", safety_margin),
+                          ("person_radius", person_radius), ("decay_time", decay_time),
+                          ("max_obstacle_range", max_obstacle_range), ("lidar_noise", lidar_noise),
+                          ("cluster_jump", cluster_jump), ("static_time", static_time),
+                          ("static_memory", static_memory), ("track_match_dist", track_match_dist)):
+            check_number(f"costmap {name}", val, minimum=0)
+        if static_match_dist is not None:
+            check_number("costmap static_match_dist", static_match_dist, minimum=0)
         self.grid = static_map
         self.res = float(static_map.resolution)
         self.origin = (float(static_map.origin[0]), float(static_map.origin[1]))

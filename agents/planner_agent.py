@@ -115,12 +115,14 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..planners.checks import check_number
+from ..planners.grid import OccupancyGrid
 from .base import Agent
 from .collision_monitor import DEFAULTS as MONITOR_DEFAULTS
+from .collision_monitor import RULES as MONITOR_RULES
 from .collision_monitor import CollisionMonitor
-from .controller import RegulatedPurePursuit, RPPParams, point_at
+from .controller import RPP_RULES, RegulatedPurePursuit, RPPParams, point_at
 from .costmap import DynamicCostmap
+from .params import Choice, Flag, Kind, Number, Seed
 from .route_planning import RoutePlanning
 from .stop_and_turn import StopAndTurn
 
@@ -187,24 +189,27 @@ class PlannerAgent(RoutePlanning, Agent):
         "seed": None,
     }
 
+    # Every parameter is a finite number >= 0 but these (checked when the agent is built).
+    RULES: ClassVar[dict[str, Any]] = {
+        **{key: Number(minimum=0) for key in PARAMS},
+        **{key: RPP_RULES[key] for key in _RPP_DEFAULTS},
+        **MONITOR_RULES,
+        "method": Choice(METHODS, "methods"),
+        "tracker": Choice(TRACKERS, "trackers"),
+        "plan_kwargs": Kind((dict,), "a dict of astarlab.planners.plan options", optional=True),
+        "arc_clearance": Number(minimum=0, optional=True),
+        "static_match_dist": Number(minimum=0, optional=True),
+        "local_replan": Flag(),
+        "seed": Seed,
+    }
+
     def __init__(self, env, **params):
         super().__init__(env, **params)
         p = self.params
-        if p["method"] not in METHODS:
-            raise ValueError(f"unknown planning method {p['method']!r}; valid methods: {list(METHODS)}")
         self.method = p["method"]
         self.name = _AGENT_NAMES[self.method]
-        if p["tracker"] not in TRACKERS:
-            raise ValueError(f"unknown tracker {p['tracker']!r}; valid trackers: {list(TRACKERS)}")
-        for key in ("safety_margin", "snap_radius", "person_radius", "decay_time", "replan_check_dist",
-                    "replan_period", "rejoin_dist", "window_margin", "stop_dist", "time_before_collision",
-                    "collision_margin", "backoff_speed", "block_patience", "detour_factor",
-                    "detour_allowance", "commit_time", "accept_any_after", "standing_accept_after",
-                    "vertex_xy_tolerance", "vertex_yaw_tolerance", "angular_dist_threshold",
-                    "collinear_tolerance", "clearance_tolerance"):
-            check_number(f"parameter {key}", p[key], minimum=0)
-        if p["plan_kwargs"] is not None and not isinstance(p["plan_kwargs"], dict):
-            raise ValueError(f"plan_kwargs must be a dict or None, got {p['plan_kwargs']!r}")
+        if p["plan_kwargs"]:
+            _check_plan_kwargs(self.method, p["plan_kwargs"])
         rpp = {k: p[k] for k in _RPP_DEFAULTS}
         rpp["arc_clearance"] = 0.0  # set at reset, once the robot radius is known
         self._rpp_params = RPPParams(**rpp)
@@ -526,6 +531,18 @@ class PlannerAgent(RoutePlanning, Agent):
         r = self.robot_radius + self.params["pass_margin"]
         d2 = (xs[:, None] - pts[None, :, 0]) ** 2 + (ys[:, None] - pts[None, :, 1]) ** 2
         return bool((d2 < r * r).any())
+
+
+def _check_plan_kwargs(method: str, kwargs: dict) -> None:
+    """Fail now, not at the first plan: plan a one-step problem with these options (their names and
+    values are checked by :func:`astarlab.planners.plan` and the functions it calls)."""
+    from ..planners import plan
+
+    probe = OccupancyGrid(np.zeros((1, 2), dtype=bool))
+    try:
+        plan(probe, (0, 0), (0, 1), method=method, **kwargs)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"parameter plan_kwargs: {exc}") from None
 
 
 def _point(ctrl: RegulatedPurePursuit, s: float):

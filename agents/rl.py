@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import pickle
 import time
 from pathlib import Path
@@ -33,8 +34,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..planners.checks import check_choice, check_number
 from ..planners.geometry import wrap_angle
 from .base import Agent
+from .params import Flag, Kind, PathArg
 
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "checkpoints"
 VECNORMALIZE_NAME = "vecnormalize.pkl"
@@ -123,6 +126,11 @@ class SB3Agent(Agent):
     name: ClassVar[str] = ""
     default_checkpoint: ClassVar[Path] = CHECKPOINT_DIR
     PARAMS: ClassVar[dict[str, Any]] = {"path": None, "vecnormalize": None, "deterministic": True}
+    RULES: ClassVar[dict[str, Any]] = {
+        "path": PathArg,
+        "vecnormalize": Kind((str, os.PathLike, bool), "a path (a string) or a bool", optional=True),
+        "deterministic": Flag(),
+    }
 
     def __init__(self, env, **params):
         super().__init__(env, **params)
@@ -251,12 +259,11 @@ class SubgoalTracker:
 
     def __init__(self, lookahead: float = 0.5, safety_margin: float = 0.1, snap_radius: float = 0.6,
                  method: str = "improved", max_deviation: float = 1.0):
-        for key, val in (("lookahead", lookahead), ("safety_margin", safety_margin),
-                         ("snap_radius", snap_radius), ("max_deviation", max_deviation)):
-            if not isinstance(val, (int, float)) or not math.isfinite(val) or val < 0:
-                raise ValueError(f"subgoal {key} must be a finite number >= 0, got {val!r}")
-        if lookahead <= 0:
-            raise ValueError(f"subgoal lookahead must be > 0, got {lookahead!r}")
+        check_number("subgoal lookahead", lookahead, minimum=0, strict=True)
+        for key, val in (("safety_margin", safety_margin), ("snap_radius", snap_radius),
+                         ("max_deviation", max_deviation)):
+            check_number(f"subgoal {key}", val, minimum=0)
+        check_choice("subgoal method", method, ("improved", "astar", "theta_star"), what="methods")
         self.lookahead = float(lookahead)
         self.safety_margin = float(safety_margin)
         self.snap_radius = float(snap_radius)

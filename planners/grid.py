@@ -388,7 +388,7 @@ def _as_mask(values, name: str) -> np.ndarray:
         if bad.any():
             where = tuple(int(v) for v in np.argwhere(bad)[0])
             raise GridFormatError(
-                f"{name} must hold only 0/1 or True/False, got {arr[where]!r} at index {where} "
+                f"{name} must hold only 0/1 or True/False, got {arr[where].item()!r} at index {where} "
                 f"(for a numeric map pass threshold= to OccupancyGrid.from_array)"
             )
     return np.ascontiguousarray(arr, dtype=bool)

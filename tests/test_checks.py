@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from astarlab.planners.checks import check_number
+from astarlab.planners.checks import check_bool, check_choice, check_number
 
 ROOT = Path(__file__).resolve().parents[1]
 # the files whose hand-written checks check_number replaced
@@ -22,10 +22,14 @@ CHECKED_FILES = (
     "agents/stop_and_turn.py",
     "agents/collision_monitor.py",
     "agents/base.py",
+    "agents/params.py",
+    "agents/rl.py",
     "envs/config.py",
     "envs/world.py",
     "planners/search.py",
     "planners/cells.py",
+    "planners/grid.py",
+    "planners/_mapfiles.py",
     "planners/costmap.py",
 )
 
@@ -97,12 +101,30 @@ def test_integer_rejections(value, shown):
         check_number("config 'lidar_beams'", value, minimum=1, integer=True)
 
 
+# ---------------------------------------------------------------- flags and choices
+@pytest.mark.parametrize("value", [0, 1, "yes", "true", None, 1.0])
+def test_check_bool_takes_only_bools(value):
+    msg = rf"^parameter local_replan must be a bool \(true or false\), got {re.escape(repr(value))}$"
+    with pytest.raises(ValueError, match=msg):
+        check_bool("parameter local_replan", value)
+    assert check_bool("x", np.bool_(True)) is True and check_bool("x", False) is False
+
+
+def test_check_choice_names_the_valid_values():
+    assert check_choice("tracker", "stop_and_turn", ("pure_pursuit", "stop_and_turn")) == "stop_and_turn"
+    for bad in ("carrot", None, 1, ["pure_pursuit"]):
+        msg = (r"^tracker must be one of the valid trackers: \['pure_pursuit', 'stop_and_turn'\], "
+               rf"got {re.escape(repr(bad))}$")
+        with pytest.raises(ValueError, match=msg):
+            check_choice("tracker", bad, ("pure_pursuit", "stop_and_turn"), what="trackers")
+
+
 # ---------------------------------------------------------------- the callers use it
 def test_callers_reject_bools_and_strings_with_the_helpers_message():
     from astarlab.agents.controller import RPPParams
     from astarlab.envs.config import default_config, validate_config
 
-    expected = "RPP parameter lookahead_dist must be a finite number >= 0, got "
+    expected = "RPP parameter lookahead_dist must be a finite number > 0, got "
     with pytest.raises(ValueError, match=expected + "True"):
         RPPParams(lookahead_dist=True)
     with pytest.raises(ValueError, match=expected + "'1.5'"):

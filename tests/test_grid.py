@@ -228,7 +228,8 @@ def test_error_yaml_names_no_image(tmp_path):
 def test_error_threshold_out_of_range(tmp_path, key):
     _write_pgm(tmp_path, b"P5\n1 1\n255\n\x00")
     y = _write_yaml(tmp_path, **{key: "1.5"})
-    with pytest.raises(GridFormatError, match=rf"m\.yaml: '{key}' must be a finite number in \[0, 1\], got 1.5"):
+    msg = rf"m\.yaml: '{key}' must be a finite number in \[0, 1\], got 1.5"
+    with pytest.raises(GridFormatError, match=msg):
         OccupancyGrid.from_ros_yaml(y)
 
 

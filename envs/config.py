@@ -188,14 +188,16 @@ def _check_human_options(cfg: dict) -> None:
         raise ValueError(
             f"config 'humans_react_to_robot' must be a bool, got {cfg['humans_react_to_robot']!r}"
         )
-    if cfg["social_force"] is not None and not isinstance(cfg["social_force"], dict):
-        from .humans import SocialForceParams
+    sf = cfg["social_force"]
+    if sf is not None:
+        from .people.params import SocialForceParams
 
-        if not isinstance(cfg["social_force"], SocialForceParams):
-            raise ValueError(
-                f"config 'social_force' must be None, a dict or SocialForceParams, "
-                f"got {cfg['social_force']!r}"
-            )
+        if not isinstance(sf, (dict, SocialForceParams)):
+            raise ValueError(f"config 'social_force' must be None, a dict or SocialForceParams, got {sf!r}")
+        try:  # unknown names and bad values at make time, not at the first reset
+            SocialForceParams.from_any(sf).validate()
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"config 'social_force': {exc}") from None
 
 
 def _check_scenario_and_render(cfg: dict) -> None:
@@ -215,6 +217,8 @@ def _check_scenario_and_render(cfg: dict) -> None:
 def make_config(config: dict | None, render_mode: str | None, kwargs: dict) -> dict:
     """Defaults updated by ``config`` then ``kwargs`` (then ``render_mode`` when given), validated."""
     base = default_config()
+    if config is not None and not isinstance(config, dict):
+        raise ValueError(f"config must be a dict of config keys (or None), got {type(config).__name__}")
     user = dict(config or {})
     user.update(kwargs)
     unknown = sorted(set(user) - set(base))

@@ -27,8 +27,9 @@ class EpisodeEnded(gym.error.ResetNeeded, RuntimeError):
     any reset) and a :class:`RuntimeError`."""
 
 
-def _human_specs(humans) -> list:
-    """The reset option ``humans`` (``None`` or a list of HumanSpec / dicts of their fields) as HumanSpecs."""
+def _human_specs(humans, extent) -> list:
+    """The reset option ``humans`` (``None`` or a list of HumanSpec / dicts of their fields) as
+    HumanSpecs whose waypoints lie inside the map ``extent`` ``(x0, x1, y0, y1)``."""
     if humans is None:
         humans = []
     if not isinstance(humans, (list, tuple)):
@@ -38,10 +39,23 @@ def _human_specs(humans) -> list:
     specs = []
     for i, h in enumerate(humans):
         if isinstance(h, dict):
-            h = _sc.HumanSpec(**h)
+            try:
+                h = _sc.HumanSpec(**h)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(
+                    f"reset option 'humans'[{i}]: {exc} (fields: route, speed, behaviour, loop, start_delay)"
+                ) from None
         if not isinstance(h, _sc.HumanSpec):
             raise ValueError(
                 f"reset option 'humans'[{i}] must be a HumanSpec or a dict of its fields, got {h!r}"
+            )
+        x0, x1, y0, y1 = extent
+        r = h.route
+        out = np.flatnonzero((r[:, 0] <= x0) | (r[:, 0] >= x1) | (r[:, 1] <= y0) | (r[:, 1] >= y1))
+        if out.size:
+            raise ValueError(
+                f"reset option 'humans'[{i}]: waypoint {tuple(float(v) for v in r[out[0]])} lies outside "
+                f"the map (x in [{x0:.3f}, {x1:.3f}], y in [{y0:.3f}, {y1:.3f}])"
             )
         specs.append(h)
     return specs
@@ -133,7 +147,8 @@ class AStarLabEnv(gym.Env):
     The scenario's start pose (at rest) and goal -- for ``"lab"``, ``"random"`` and
     ``"ros:"`` both drawn uniformly from cells free after inflating the map by
     ``robot_radius + safety_margin``, in one connected component, at least
-    ``min_goal_distance`` apart; people at their routes' starts, at least
+    ``min_goal_distance`` apart (a component smaller than that warns and draws from its
+    farther half); people at their routes' starts, at least
     ``human_min_start_distance`` from the robot. ``"crossing"`` always starts at
     (-4, 0) heading +x with the goal at (4, 0) and has exactly its one scripted person
     (``num_humans`` is ignored there). When fewer people fit than ``num_humans`` asks
@@ -199,8 +214,10 @@ class AStarLabEnv(gym.Env):
       could differ in the last bit); ``step()`` after the end
       raises :class:`EpisodeEnded` instead of simulating on; configs that could tunnel
       (``v_max * dt / substeps >= robot_radius``) are rejected; a crowd that does not fit
-      warns and ``info["num_humans"]`` gives the count placed; a ROS map's cache is keyed
-      on the YAML and its image.
+      warns and ``info["num_humans"]`` gives the count placed, so does an unreachable
+      ``min_goal_distance``; a ROS map's cache is keyed on the YAML and its image; bad
+      ``social_force`` values fail at make time, bad ``humans`` reset options (missing
+      fields, non-bool ``loop``, waypoints outside the map) with errors naming them.
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 10}
@@ -297,7 +314,7 @@ class AStarLabEnv(gym.Env):
             cfg["scenario"], scen_rng, cfg, start=extra.get("start"), goal=extra.get("goal")
         )
         if "humans" in extra:
-            scenario.humans = _human_specs(extra["humans"])
+            scenario.humans = _human_specs(extra["humans"], scenario.grid.extent)
         elif cfg["scenario"] != "crossing":
             _warn_if_crowd_short(cfg, len(scenario.humans))
         grid = scenario.grid

@@ -38,6 +38,7 @@ static 20 %). Preferred speeds are uniform in ``human_speed``.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -186,8 +187,9 @@ def check_point(grid, xy, radius: float, what: str) -> tuple[int, int]:
 
 def _sample_start_goal(grid, rng, cfg, name: str, start=None, goal=None):
     """Start pose and goal: free after inflation by robot_radius + safety_margin, same
-    4-connected component, straight-line distance >= min_goal_distance (shrunk on maps
-    too small for it). A given ``start`` or ``goal`` is kept and the other drawn in its
+    4-connected component, straight-line distance >= min_goal_distance (else the farther
+    half of the component; with a ``UserWarning`` when the whole component is smaller than
+    min_goal_distance). A given ``start`` or ``goal`` is kept and the other drawn in its
     component."""
     radius = float(cfg["robot_radius"]) + float(cfg["safety_margin"])
     labels, sizes = _components(grid, radius)
@@ -219,6 +221,15 @@ def _sample_start_goal(grid, rng, cfg, name: str, start=None, goal=None):
         d = np.hypot(pts[:, 0] - anchor[0], pts[:, 1] - anchor[1])
         ok = np.flatnonzero(d >= want)
         if ok.size == 0:  # the component is small: take the farther half of its cells
+            span = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+            if span < want:  # no two points of the component are that far apart
+                warnings.warn(
+                    f"scenario {name!r}: min_goal_distance={want:g} m exceeds the robot's part of "
+                    f"the map (its free cells span {span:.2f} m); drew the other end of the "
+                    f"episode from the farther half of it instead",
+                    UserWarning,
+                    stacklevel=4,
+                )
             ok = np.flatnonzero(d >= 0.5 * d.max())
         other = pts[int(ok[rng.integers(ok.size)])]
     if start is None:

@@ -20,6 +20,29 @@ P_STEER_H, P_PASS_H = 22, 23
 N_PARAMS = 24
 
 
+#: parameters that must be >= 0 (``validate``; ``tau``, the ``b_*`` ranges, ``max_speed_factor`` and
+#: ``waypoint_tolerance`` must be > 0, ``phi`` any finite angle)
+_NON_NEGATIVE = (
+    "a_human",
+    "a_wall",
+    "a_robot",
+    "human_cutoff",
+    "wall_cutoff",
+    "robot_cutoff",
+    "c_behind",
+    "arrival_radius",
+    "robot_steer_distance",
+    "robot_pass_clearance",
+    "robot_slow_distance",
+    "robot_stop_distance",
+    "human_steer_distance",
+    "human_pass_clearance",
+    "stuck_time",
+    "stuck_progress",
+    "yield_pause",
+)
+
+
 @dataclass
 class SocialForceParams:
     """Social force parameters (SI units, forces per unit mass, i.e. m/s^2).
@@ -95,32 +118,18 @@ class SocialForceParams:
         raise TypeError(f"social_force must be None, a dict or SocialForceParams, got {type(value).__name__}")
 
     def validate(self) -> None:
+        """Raise ``ValueError`` naming the first parameter that is not a finite number in its
+        range (:func:`~astarlab.planners.checks.check_number`)."""
+        from astarlab.planners.checks import check_number
+
+        positive = ("tau", "b_human", "b_wall", "b_robot", "max_speed_factor", "waypoint_tolerance")
         for k, v in asdict(self).items():
-            if not math.isfinite(v):
-                raise ValueError(f"social force parameter {k} must be finite, got {v}")
-        for k in ("tau", "b_human", "b_wall", "b_robot", "max_speed_factor", "waypoint_tolerance"):
-            if getattr(self, k) <= 0:
-                raise ValueError(f"social force parameter {k} must be > 0, got {getattr(self, k)}")
-        for k in (
-            "a_human",
-            "a_wall",
-            "a_robot",
-            "human_cutoff",
-            "wall_cutoff",
-            "robot_cutoff",
-            "c_behind",
-            "arrival_radius",
-            "robot_steer_distance",
-            "robot_pass_clearance",
-            "robot_stop_distance",
-            "human_steer_distance",
-            "human_pass_clearance",
-            "stuck_time",
-            "stuck_progress",
-            "yield_pause",
-        ):
-            if getattr(self, k) < 0:
-                raise ValueError(f"social force parameter {k} must be >= 0, got {getattr(self, k)}")
+            if k in positive:
+                check_number(f"social force parameter {k!r}", v, minimum=0, strict=True)
+            elif k in _NON_NEGATIVE:
+                check_number(f"social force parameter {k!r}", v, minimum=0)
+            else:
+                check_number(f"social force parameter {k!r}", v)
         if not self.robot_slow_distance > self.robot_stop_distance:
             raise ValueError(
                 f"social force parameter robot_slow_distance ({self.robot_slow_distance}) must exceed "

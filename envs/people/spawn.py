@@ -61,7 +61,13 @@ class HumanSpec:
     start_delay: float = 0.0
 
     def __post_init__(self) -> None:
-        route = np.array(self.route, dtype=np.float64)
+        from astarlab.planners.checks import check_bool, check_number
+
+        try:
+            route = np.array(self.route, dtype=np.float64)
+        except (TypeError, ValueError):
+            msg = f"HumanSpec.route must be a (K, 2) array of waypoints, got {self.route!r}"
+            raise ValueError(msg) from None
         if route.ndim == 1 and route.shape == (2,):
             route = route[None, :]
         if route.ndim != 2 or route.shape[1] != 2 or route.shape[0] == 0:
@@ -71,15 +77,9 @@ class HumanSpec:
         self.route = route
         if self.behaviour not in BEHAVIOURS:
             raise ValueError(f"HumanSpec.behaviour must be one of {BEHAVIOURS}, got {self.behaviour!r}")
-        speed = float(self.speed)
-        if not math.isfinite(speed) or speed < 0:
-            raise ValueError(f"HumanSpec.speed must be a finite speed >= 0 m/s, got {self.speed!r}")
-        self.speed = speed
-        delay = float(self.start_delay)
-        if not math.isfinite(delay) or delay < 0:
-            raise ValueError(f"HumanSpec.start_delay must be >= 0 s, got {self.start_delay!r}")
-        self.start_delay = delay
-        self.loop = bool(self.loop)
+        self.speed = check_number("HumanSpec.speed (m/s)", self.speed, minimum=0)
+        self.start_delay = check_number("HumanSpec.start_delay (s)", self.start_delay, minimum=0)
+        self.loop = check_bool("HumanSpec.loop", self.loop)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, HumanSpec):

@@ -4,7 +4,8 @@ Importing this package is cheap: the names below load their modules (pymunk, num
 scipy) on first use.
 
 * :class:`AStarLabEnv` -- the env (:mod:`astarlab.envs.env`); :func:`default_config` -- its
-  configuration keys and defaults (:mod:`astarlab.envs.config`).
+  configuration keys and defaults (:mod:`astarlab.envs.config`); :class:`EpisodeEnded` --
+  raised by ``step()`` after the episode ended.
 * :func:`make_scenario`, :class:`Scenario`, :class:`HumanSpec`, :data:`SCENARIOS`,
   :data:`TABLE2_PAIRS` -- scenario generators (:mod:`astarlab.envs.scenarios`).
 * :class:`World` -- the pymunk world (:mod:`astarlab.envs.world`).
@@ -16,6 +17,7 @@ import importlib
 
 _EXPORTS = {
     "AStarLabEnv": "env",
+    "EpisodeEnded": "env",
     "default_config": "config",
     "make_scenario": "scenarios",
     "Scenario": "scenarios",

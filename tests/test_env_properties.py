@@ -24,8 +24,7 @@ import numpy as np
 import pytest
 
 import astarlab
-from astarlab.envs import AStarLabEnv
-from astarlab.envs.env import EpisodeEnded
+from astarlab.envs import AStarLabEnv, EpisodeEnded
 from astarlab.envs.lidar import min_distance_to_rects
 from astarlab.envs.maps import crossing_map, lab_map, random_map
 from astarlab.envs.world import World

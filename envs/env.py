@@ -157,7 +157,8 @@ class AStarLabEnv(gym.Env):
     ``UserWarning`` saying how many were placed of how many asked) and reports the count
     in ``info["num_humans"]``. ``reset(options=...)`` can fix
     ``"start"`` ``(x, y, theta)``, ``"goal"`` ``(x, y)``, ``"humans"`` (a list of
-    :class:`~astarlab.envs.scenarios.HumanSpec`, ``[]`` for none), ``"scenario"`` and
+    :class:`~astarlab.envs.scenarios.HumanSpec` or dicts of its fields, waypoints inside
+    the map; ``[]`` for none), ``"scenario"`` and
     any config key except the space-defining ones (``lidar_beams``, ``v_max``,
     ``w_max``, ``render_mode``, ``render_size``), for that episode only. A start or goal
     in a wall, or an unreachable goal, raises ``ValueError``.
@@ -201,7 +202,7 @@ class AStarLabEnv(gym.Env):
     ``goal_tolerance``, the ``reward_*`` weights, ``intrusion_distance``,
     ``distance_field_cell``, ``render_mode`` (``None``, ``"rgb_array"``, ``"human"``) and
     ``render_size`` (longest side of a frame, px). Unknown keys and bad values raise
-    ``ValueError`` naming them. The robot may travel less than its radius per physics
+    ``ValueError`` naming them. The robot must travel less than its radius per physics
     step, ``v_max * dt / substeps < robot_radius`` (else it could jump through a wall
     between two collision checks); the error names the bound and the ``substeps`` that
     would do.

@@ -42,26 +42,41 @@ def test_no_root_folder_shadows_the_package():
 
 
 @pytest.fixture(scope="module")
-def wheel_site(tmp_path_factory):
+def wheel_build(tmp_path_factory):
+    """``pip wheel -v`` of the repo: the wheel and the build log (setuptools' own output included)."""
     tmp = tmp_path_factory.mktemp("wheel")
-    build = [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(tmp / "dist"), str(ROOT)]
+    build = [sys.executable, "-m", "pip", "wheel", "-v", "--no-deps", "-w", str(tmp / "dist"), str(ROOT)]
     try:
         import setuptools  # noqa: F401
 
         build.insert(4, "--no-build-isolation")
     except ImportError:  # pragma: no cover - isolated build fetches setuptools
         pass
-    subprocess.run(build, check=True, capture_output=True, timeout=300, cwd=tmp)
+    out = subprocess.run(build, capture_output=True, text=True, timeout=300, cwd=tmp)
+    assert out.returncode == 0, out.stderr[-3000:]
     wheels = list((tmp / "dist").glob("astarlab-*.whl"))
     assert len(wheels) == 1
-    site = tmp / "site"
+    return wheels[0], out.stdout + out.stderr
+
+
+@pytest.fixture(scope="module")
+def wheel_site(wheel_build, tmp_path_factory):
+    wheel, _ = wheel_build
+    site = tmp_path_factory.mktemp("site")
     subprocess.run(
-        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(site), str(wheels[0])],
+        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(site), str(wheel)],
         check=True,
         capture_output=True,
         timeout=300,
     )
-    return wheels[0], site
+    return wheel, site
+
+
+def test_build_prints_no_packaging_warning(wheel_build):
+    _, log = wheel_build
+    assert "running bdist_wheel" in log  # the log holds setuptools' output, so the check below can fail
+    assert "absent from the `packages` configuration" not in log and "absent from" not in log, [
+        line for line in log.splitlines() if "absent" in line]
 
 
 def test_wheel_holds_the_package_and_its_data(wheel_site):
@@ -81,6 +96,14 @@ def test_wheel_holds_the_package_and_its_data(wheel_site):
         "astarlab/envs/physics.py",
         "astarlab/envs/people/__init__.py",
         "astarlab/envs/people/model.py",
+        "astarlab/agents/checkpoints/ppo_lab.zip",
+        "astarlab/agents/checkpoints/vecnormalize.pkl",
+        "astarlab/agents/checkpoints/policy_config.json",
+        "astarlab/agents/hyperparams/ppo.yml",
+        "astarlab/agents/hyperparams/sac.yml",
+        "astarlab/agents/hyperparams/td3.yml",
+        "astarlab/zoo.py",
+        "astarlab/teleop.py",
     ):
         assert required in names, required
     assert not any(n.startswith(("tests/", "astarlab/tests/", "benchmarks/", "scripts/", "astarlab/scripts/"))
@@ -136,3 +159,37 @@ def test_every_code_folder_is_a_listed_package():
             rel = init.parent.relative_to(ROOT)
             found.add(".".join(["astarlab", *rel.parts]))
     assert found <= listed, f"add to pyproject.toml [tool.setuptools] packages: {sorted(found - listed)}"
+
+
+@pytest.mark.slow
+def test_wheel_in_a_clean_venv_runs_the_quick_suite(wheel_build, tmp_path):
+    """``pip install 'astarlab[rl]'`` from the built wheel into a new venv (torch first, the CPU wheel the
+    Makefile pins), then the quick suite's five agents for one episode each from outside the repo."""
+    wheel, _ = wheel_build
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, capture_output=True, timeout=300)
+    py = venv / "bin" / "python"
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV", "PYTHONHOME")}
+    for what in (["torch==2.13.0"], [f"{wheel}[rl]"]):
+        out = subprocess.run([str(py), "-m", "pip", "install", "-q", *what], capture_output=True, text=True,
+                             timeout=1200, env=env, cwd=tmp_path)
+        assert out.returncode == 0, (what, out.stderr[-3000:])
+    run = tmp_path / "run"
+    run.mkdir()
+    probe = subprocess.run(
+        [str(py), "-c", "import astarlab, astarlab.agents.rl as rl, sysconfig; print(astarlab.__file__); "
+         "print(rl.CHECKPOINT_DIR); print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True, text=True, timeout=300, env=env, cwd=run)
+    assert probe.returncode == 0, probe.stderr
+    file, checkpoints, purelib = probe.stdout.split()
+    assert Path(file) == Path(purelib) / "astarlab" / "__init__.py"
+    assert Path(purelib).is_relative_to(venv) and not Path(file).is_relative_to(ROOT)
+    assert (Path(checkpoints) / "ppo_lab.zip").is_file()
+    out = subprocess.run(
+        [str(py), "-m", "astarlab.evaluate", "--suite", "quick", "--episodes", "1", "--workers", "1",
+         "--no-plots", "--no-progress", "--out", "quick"],
+        capture_output=True, text=True, timeout=1800, env=env, cwd=run)
+    assert out.returncode == 0, out.stderr[-3000:]
+    summary = (run / "quick" / "summary.md").read_text()
+    for agent in ("improved_astar", "astar", "theta_star", "apf", "ppo"):
+        assert f"| {agent} |" in summary, (agent, summary)

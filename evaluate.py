@@ -59,11 +59,16 @@ Metric definitions
 Summary (``summary.md``, ``summary.json``; :func:`summarize`)
 --------------------------------------------------------------
 One row per agent. Outcome rates are fractions of all episodes (errors included) with a 95 % Wilson
-score interval. Other metrics show ``mean [95 % t-interval]`` (clipped to the quantity's range, e.g.
-non-negative lengths, SPL in [0, 1]): ``time_to_goal_s``, ``path_length_m``,
+score interval. Other metrics show ``mean [95 % interval]``, a seeded percentile bootstrap
+(:func:`bootstrap_ci`) whose ends are resampled means and so never leave the range of the observed values
+(no negative distance, count or length, SPL inside [0, 1], even with three episodes): ``time_to_goal_s``,
+``path_length_m``,
 ``turns`` and ``turning_deg`` over successful episodes (so agents are compared on runs that reached the
 goal); the safety metrics, SPL, planning time, replans and step time over all episodes that did not
 error. Non-finite values (e.g. no person present) are left out.
+
+Each distinct error message (its first line) is listed under "Errors" in ``summary.md``. A run stopped
+by a signal writes what finished, with ``status: partial: k of n episodes`` in the summary's meta.
 
 Plots: ``trajectories.png`` (every agent's driven paths over the map, coloured by outcome) and
 ``metrics.png`` (bar charts of the main metrics with their intervals).
@@ -74,18 +79,45 @@ motion and pure pursuit), Table 3 with a person standing on five routes, a dynam
 paper's published numbers (``paper_published.json``) beside ours; its metric definitions (bypass distance,
 avoidance time, ...) are documented there and in :func:`detour_window` / :func:`avoidance_window`.
 
+Journal, resume, faults, outputs
+--------------------------------
+Every finished episode is appended to ``<out>/episodes.jsonl`` (row and trajectory; flushed and fsync'd)
+the moment it ends (:mod:`astarlab.evaluation.journal`). ``--resume`` keeps the episodes already there --
+the run's agents, scenario, seed, episodes, humans and config must match, else exit 2 naming the first
+difference -- and runs only the others; the final files equal an uninterrupted run's (apart from timing).
+Episodes run in spawn worker processes (:mod:`astarlab.evaluation.pool`) unless ``--workers 1
+--episode-timeout 0``: a worker that dies costs only its episode (retried once on a fresh worker, then an
+``error`` row ``WorkerDied: ...``), and an episode longer than ``--episode-timeout`` seconds (default 600)
+is ended as an ``error`` row ``Timeout: timeout after N s`` (not the env's ``timeout`` outcome). Each
+worker first drives every agent for a few steps (:func:`astarlab.evaluation.runner.warm_up`), so numba
+compilation or cache loading is never inside ``planning_time_s``. SIGINT / SIGTERM stop the workers at
+once. Output files are produced in a temporary folder beside ``--out`` and renamed into place only when all
+are complete (:mod:`astarlab.evaluation.output`); files of an earlier run that this run does not write are
+removed and the printed "wrote" list is exactly this run's files.
+
+Exit status
+-----------
+``0`` every episode ran; ``1`` some episode errored (results still written; each distinct error's first
+line on stderr and in ``summary.md``); ``2`` bad input, nothing ran (arguments, map, agent spec -- every
+spec is built and acts once before the run --, an unwritable ``--out``, a ``--resume`` mismatch); ``3`` the
+results could not be written (the episodes stay in ``episodes.jsonl``); ``130`` SIGINT, ``143`` SIGTERM
+(finished episodes written, summary marked partial). The same for every suite (quick, crowd, paper).
+
 Code layout
 -----------
 This module is the front door and the command line; the harness itself is the package
 :mod:`astarlab.evaluation` -- ``metrics`` (the definitions above), ``stats`` (intervals, the summary),
-``episodes`` (agent specs, environments, one episode), ``runner`` (validation, the process pool,
-:func:`run`), ``report`` (files, plots), ``suites`` (quick, crowd), ``paper`` (published numbers,
+``episodes`` (agent specs, environments, one episode), ``runner`` (validation, warm-up, :func:`run`),
+``pool`` (the fault-tolerant worker pool), ``journal`` (``episodes.jsonl``, resume), ``output`` (staged
+writes), ``report`` (files, plots), ``suites`` (quick, crowd), ``paper`` (published numbers,
 Tables 1-3) and ``paper_suite`` (:func:`suite_paper`, ``TABLES.md``). Every name is re-exported here.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -99,6 +131,8 @@ from astarlab.evaluation.common import SCENARIOS as SCENARIOS
 from astarlab.evaluation.common import SUITES as SUITES
 from astarlab.evaluation.common import TIMING_COLUMNS as TIMING_COLUMNS
 from astarlab.evaluation.common import EvaluationError as EvaluationError
+from astarlab.evaluation.common import Interrupted as Interrupted
+from astarlab.evaluation.common import OutputError as OutputError
 from astarlab.evaluation.episodes import DEFAULT_HUMAN_RADIUS as DEFAULT_HUMAN_RADIUS
 from astarlab.evaluation.episodes import AgentSpec as AgentSpec
 from astarlab.evaluation.episodes import episode_seed as episode_seed
@@ -139,6 +173,7 @@ from astarlab.evaluation.paper import paper_table3 as paper_table3
 from astarlab.evaluation.paper import published as published
 from astarlab.evaluation.paper_suite import paper_goals as paper_goals
 from astarlab.evaluation.paper_suite import suite_paper
+from astarlab.evaluation.report import error_lines
 from astarlab.evaluation.report import jsonable as _jsonable  # noqa: F401 -- the tests' old name
 from astarlab.evaluation.report import plot_metrics as plot_metrics
 from astarlab.evaluation.report import plot_trajectories as plot_trajectories
@@ -148,6 +183,7 @@ from astarlab.evaluation.runner import run
 from astarlab.evaluation.runner import scenario_grid as _scenario_grid  # noqa: F401 -- the tests' old name
 from astarlab.evaluation.stats import SUMMARY_FORMATS as SUMMARY_FORMATS
 from astarlab.evaluation.stats import SUMMARY_HEADERS as SUMMARY_HEADERS
+from astarlab.evaluation.stats import bootstrap_ci as bootstrap_ci
 from astarlab.evaluation.stats import mean_ci as mean_ci
 from astarlab.evaluation.stats import summarize as summarize
 from astarlab.evaluation.stats import wilson_ci as wilson_ci
@@ -213,10 +249,34 @@ def _nonneg_int(text: str) -> int:
     return v
 
 
+def _timeout(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds >= 0, got {text!r}") from None
+    if not v >= 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds >= 0, got {text!r}")
+    return v
+
+
+#: Seconds an episode may run before the CLI ends it as an error (``--episode-timeout``).
+DEFAULT_EPISODE_TIMEOUT = 600.0
+EXIT_CODES = """exit status:
+  0    every episode ran (whatever its outcome)
+  1    some episode errored (outcome 'error'); the results are written and summary.md and stderr
+       list each distinct error's first line
+  2    bad input (arguments, map, agent spec, --out not writable, --resume mismatch); nothing ran
+  3    the episodes ran but the results could not be written; they are kept in <out>/episodes.jsonl
+  130  interrupted by SIGINT (Ctrl-C); 143 by SIGTERM: the finished episodes are written, the
+       summary is marked partial, and --resume continues the run"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="astarlab-evaluate",
         description="Score AStarLab agents on the same seeded episodes; --suite paper reproduces Tables 1-3.",
+        epilog=EXIT_CODES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
         "--agents",
@@ -235,6 +295,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output folder (default results/<suite or scenario>)")
     p.add_argument("--suite", choices=SUITES, default=None, help="quick | paper | crowd")
     p.add_argument(
+        "--resume", action="store_true",
+        help="keep the episodes already in <out>/episodes.jsonl (same arguments required) and run the rest",
+    )  # fmt: skip
+    p.add_argument(
+        "--episode-timeout", type=_timeout, default=DEFAULT_EPISODE_TIMEOUT, metavar="SECONDS",
+        help=f"end an episode running longer as an error (default {DEFAULT_EPISODE_TIMEOUT:g}; 0: no limit)",
+    )  # fmt: skip
+    p.add_argument(
         "--paper-quick", action="store_true", help="reduced paper suite (fewer pairs/variants; tests)"
     )
     p.add_argument(
@@ -246,17 +314,21 @@ def build_parser() -> argparse.ArgumentParser:
     return p  # fmt: skip
 
 
-def _main_paper(args) -> None:
+def _main_paper(args) -> list[dict]:
     fixed = [f"--{k}" for k in ("agents", "scenario", "episodes", "humans") if getattr(args, k) is not None]
+    if args.resume:
+        fixed.append("--resume")
     if fixed:
         raise EvaluationError(f"--suite paper fixes its agents, scenarios and runs; drop {' '.join(fixed)}")
     t0 = time.perf_counter()
     res = suite_paper(
         seed=args.seed, workers=args.workers, out=args.out, quick=args.paper_quick,
         progress=not args.no_progress, person_reacts=not args.person_ignores_robot,
+        episode_timeout=args.episode_timeout or None,
     )  # fmt: skip
     print(res["markdown"])
     print(f"\nwrote {res['out']}/TABLES.md and figures in {time.perf_counter() - t0:.0f} s")
+    return res["episodes"]
 
 
 def _main_run(args) -> Table:
@@ -268,41 +340,79 @@ def _main_run(args) -> Table:
     return run(agents=agents, scenario=scenario, episodes=episodes, seed=args.seed, humans=humans,
                workers=args.workers, out=args.out, config=base.get("config"), suite=args.suite,
                progress=not args.no_progress, plots=not args.no_plots,
-               skip_unavailable=bool(args.suite) and not args.agents)  # fmt: skip
+               skip_unavailable=bool(args.suite) and not args.agents,
+               episode_timeout=args.episode_timeout or None, resume=args.resume)  # fmt: skip
 
 
 def _print_run(table: Table, t0: float) -> None:
     print(table.to_markdown())
-    n_err = sum(r["outcome"] == "error" for r in table.episodes)
-    if n_err:
-        print(f"\n{n_err} episode(s) raised an error; see the 'error' column of {table.out}/episodes.csv")
-    files = sorted(p.name for p in table.out.iterdir() if p.is_file())
-    print(f"\nwrote {table.out}/ ({', '.join(files)}) in {time.perf_counter() - t0:.0f} s")
+    print(f"\nwrote {table.out}/ ({', '.join(table.written)}) in {time.perf_counter() - t0:.0f} s")
+
+
+def _report_errors(prog: str, rows) -> int:
+    """List each distinct error on stderr; the exit status (1 if any episode errored, else 0)."""
+    lines = error_lines(rows)
+    if not lines:
+        return 0
+    n = sum(r["outcome"] == "error" for r in rows)
+    print(f"{prog}: {n} episode(s) errored:", file=sys.stderr)
+    for line in lines:
+        print(f"  {line}", file=sys.stderr)
+    return 1
+
+
+def _on_sigterm(signum, frame):
+    raise Interrupted(143, "SIGTERM")
+
+
+def _interrupted(prog: str, exc: BaseException) -> int:
+    code, name = (exc.code, exc.name) if isinstance(exc, Interrupted) else (130, "SIGINT")
+    table = getattr(exc, "table", None)
+    if table is not None and table.out is not None:
+        n = len(table.episodes)
+        print(f"{prog}: interrupted by {name}: {n} finished episode(s) written to {table.out}/ "
+              "(summary marked partial); --resume continues the run", file=sys.stderr)  # fmt: skip
+    else:
+        print(f"{prog}: interrupted by {name}", file=sys.stderr)
+    return code
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Command-line entry point; returns the exit status (0 ok, 2 bad input)."""
+    """Command-line entry point; returns the exit status (see :data:`EXIT_CODES`)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     prog = parser.prog
     try:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread: leave SIGTERM alone
+        previous = None
+    try:
         if args.suite == "paper" or args.paper_quick:
-            _main_paper(args)
-            return 0
+            return _report_errors(prog, _main_paper(args))
         t0 = time.perf_counter()
         table = _main_run(args)
+        _print_run(table, t0)
+        return _report_errors(prog, table.episodes)
     except EvaluationError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"{prog}: interrupted", file=sys.stderr)
-        return 130
-    _print_run(table, t0)
-    return 0
+    except OutputError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 3
+    except (KeyboardInterrupt, Interrupted) as exc:
+        return _interrupted(prog, exc)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":
     # Run through the package module so worker processes and tests see one `astarlab.evaluate`.
     from astarlab.evaluate import main as _main
 
-    sys.exit(_main())
+    status = _main()
+    if status in (130, 143):  # interrupted: the files are written; skip the slow interpreter teardown
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)

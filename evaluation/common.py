@@ -41,3 +41,17 @@ def finite_or_none(v):
         return float(v)
     return v
 
+
+
+class Interrupted(BaseException):
+    """The run was stopped by a signal (SIGTERM; SIGINT arrives as ``KeyboardInterrupt``); ``code`` is
+    the exit status the command line returns (128 + the signal number)."""
+
+    def __init__(self, code: int, name: str):
+        super().__init__(name)
+        self.code = code
+        self.name = name
+
+
+class OutputError(RuntimeError):
+    """The results of a finished run could not be written (the journal ``episodes.jsonl`` is kept)."""

@@ -13,8 +13,9 @@ import numpy as np
 from astarlab.agents.registry import agent_defaults
 from astarlab.envs.scenarios import STANDING_ROUTES, TABLE2_PAIRS, standing_person
 
-from .common import EvaluationError, nan_float
+from .common import EvaluationError, OutputError, nan_float
 from .episodes import env_human_radius, env_robot_radius, episode_seed, make_env, parse_agent, scenario_config
+from .output import Staging
 from .paper import (
     PAPER_DEFINITIONS,
     PAPER_EPISODE_SECONDS,
@@ -32,7 +33,7 @@ from .paper import (
     reduction,
     run_label,
 )
-from .report import Figures, draw_map, write_episodes
+from .report import Figures, draw_map, errors_markdown, write_episodes
 from .runner import Task, check_out, execute, validate_inputs
 from .table import Table
 
@@ -391,9 +392,25 @@ def _paper_figures(out: Path, results, t1info, grid, cross_grid, plan: dict) -> 
                "Dynamic person: APF vs improved A* meeting a walking person", people=True)  # fmt: skip
 
 
+def _paper_write(out: Path, md: str, rows, figures) -> None:
+    """``episodes.csv``/``.json``, the figures (``figures(folder)``) and ``TABLES.md``, all or none."""
+    stage = Staging(out)
+    try:
+        write_episodes(stage.dir, rows)
+        figures(stage.dir)
+        (stage.dir / "TABLES.md").write_text(md)
+        stage.publish()
+    except Exception as exc:
+        stage.discard()
+        raise OutputError(
+            f"cannot write the paper suite's results into {out}: {type(exc).__name__}: {exc}"
+        ) from exc
+
+
 def suite_paper(
     seed: int = 0, workers: int = 2, out=None, quick: bool = False, progress: bool = True,
     margins: Sequence[float] = SAFETY_MARGINS, person_reacts: bool = True,
+    episode_timeout: float | None = None,
 ) -> dict:  # fmt: skip
     """Reproduce the paper's Tables 1-3 and write ``TABLES.md`` plus figures into ``out``.
 
@@ -402,7 +419,10 @@ def suite_paper(
     improved agent with each tracker, and the safety-margin sweep); the walking person of the
     ``crossing`` variants as a labelled extra table. ``quick=True`` (the CLI's ``--paper-quick``)
     drives two pairs, two routes, two variants and two margins, for tests. ``person_reacts=False``
-    makes the walking person ignore the robot. Returns ``{"out", "markdown", "table1", "ratios",
+    makes the walking person ignore the robot. ``episode_timeout`` (seconds) ends a longer episode as
+    an error (see :func:`~astarlab.evaluation.runner.execute`). The files are written through a
+    staging folder (:class:`~astarlab.evaluation.output.Staging`): all or none. Returns ``{"out",
+    "markdown", "table1", "ratios",
     "table2", "table3", "margins", "dynamic", "goals", "episodes", "wall_s"}`` (``table2``,
     ``table3`` and ``margins`` map each tracker to its table).
     """
@@ -417,12 +437,9 @@ def suite_paper(
     ratios = paper_optimum_ratios(grid, rr)
     tasks = _paper_tasks(seed, plan["pairs"], plan["routes"], plan["variants"], plan["margins"],
                          plan["default_margin"], person_reacts)  # fmt: skip
-    results = execute(tasks, int(workers), progress, desc="paper")
+    results = execute(tasks, int(workers), progress, desc="paper", timeout=episode_timeout)
     parts = _paper_tables(results, plan, grid, rr, hr)
     rows = [r for r, _ in results]
-    write_episodes(out, rows)
-    _paper_figures(out, results, t1info, grid, cross_grid, plan)
-
     wall = time.perf_counter() - t_start
     t3, sweep = parts["table3"], parts["sweep"]
     goals = paper_goals(ratios, parts["table2"]["stop_and_turn"], {t: (t3[t], sweep[t][1]) for t in TRACKERS},
@@ -431,7 +448,8 @@ def suite_paper(
                           "quick": quick, "seed": seed, "wall_s": wall,
                           "default_margin": plan["default_margin"],
                           "person_note": _person_note(person_reacts)})  # fmt: skip
-    (out / "TABLES.md").write_text(md)
+    md += errors_markdown(rows)
+    _paper_write(out, md, rows, lambda d: _paper_figures(d, results, t1info, grid, cross_grid, plan))
     return {"out": out, "markdown": md, "table1": t1, "ratios": ratios, "table2": parts["table2"],
             "table3": t3, "margins": {t: s for t, (s, _) in sweep.items()}, "dynamic": parts["dynamic"],
             "goals": goals, "episodes": rows, "wall_s": wall}  # fmt: skip

@@ -41,6 +41,28 @@ def write_episodes(out: Path, rows: Sequence[dict]) -> None:
     (out / "episodes.json").write_text(json.dumps(data, indent=1))
 
 
+def error_lines(rows: Sequence[dict]) -> list[str]:
+    """One line per distinct error message (its first line): count, agents and episodes."""
+    groups: dict[str, list[dict]] = {}
+    for r in rows:
+        if r.get("outcome") == "error":
+            msg = (str(r.get("error") or "unknown error").strip().splitlines() or ["unknown error"])[0]
+            groups.setdefault(msg, []).append(r)
+    lines = []
+    for msg, rs in groups.items():
+        where = ", ".join(f"{r['agent']} #{r['episode']}" for r in rs[:6]) + (", ..." if len(rs) > 6 else "")
+        lines.append(f"{len(rs)} x {msg} ({where})")
+    return lines
+
+
+def errors_markdown(rows: Sequence[dict]) -> str:
+    """The ``## Errors`` section of ``summary.md`` (empty when no episode errored)."""
+    lines = error_lines(rows)
+    if not lines:
+        return ""
+    return "\n## Errors\n\n" + "".join(f"- {line}\n" for line in lines)
+
+
 def write_results(out: Path, rows: Sequence[dict], table: Table, meta: dict | None = None) -> None:
     """Write ``episodes.csv``, ``episodes.json``, ``summary.md`` and ``summary.json`` into ``out``."""
     out = Path(out)
@@ -57,7 +79,8 @@ def write_results(out: Path, rows: Sequence[dict], table: Table, meta: dict | No
                              for oc in (*OUTCOMES, "error"))
         for a in dict.fromkeys(r["agent"] for r in rows)
     )  # fmt: skip
-    (out / "summary.md").write_text(head + table.to_markdown() + "\n\n" + counts + "\n")
+    body = table.to_markdown() + "\n\n" + counts + "\n" + errors_markdown(rows)
+    (out / "summary.md").write_text(head + body)
     summary = {"meta": jsonable(meta or {}), "rows": jsonable(table.rows)}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
 

@@ -1,21 +1,19 @@
-"""Running evaluations: input validation, the episode runner (in-process or a spawn process pool;
-:class:`Task` and :func:`execute`) and :func:`run`, which evaluates agents and writes the results."""
+"""Running evaluations: input validation (every agent built and acting once), the warm-up, the episode
+runner (in-process, or the fault-tolerant pool of :mod:`~astarlab.evaluation.pool`; :class:`Task` and
+:func:`execute`) and :func:`run`, which evaluates agents, journals each finished episode
+(:mod:`~astarlab.evaluation.journal`) and writes the results (:mod:`~astarlab.evaluation.output`)."""
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import os
 import sys
 from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from .common import DEFAULT_AGENTS, EPISODE_COLUMNS, SCENARIOS, EvaluationError
+from .common import DEFAULT_AGENTS, EPISODE_COLUMNS, SCENARIOS, EvaluationError, Interrupted, OutputError
 from .episodes import (
     AgentSpec,
     agent_names,
@@ -26,6 +24,9 @@ from .episodes import (
     run_episode,
     scenario_config,
 )
+from .journal import JOURNAL_NAME, Journal, read_journal
+from .output import Staging
+from .pool import run_pool
 from .report import plot_metrics, plot_trajectories, write_results
 from .stats import summarize
 from .table import Table
@@ -47,7 +48,37 @@ class Task:
     options: dict | None = None
 
 
-def _run_task(task: Task):
+_WARM: set = set()
+
+
+def warm_up(task: Task) -> None:
+    """Compile (or load from numba's cache) everything ``task``'s agent and env use, once per process
+    and agent (registry name) per scenario, so that no episode's ``planning_time_s`` includes JIT
+    compilation: build the task's env and agent, reset them (seed 0) and drive three steps. Errors
+    are left to the episode."""
+    key = (task.spec.name, task.scenario)
+    if key in _WARM:
+        return
+    _WARM.add(key)
+    try:
+        env = make_env(scenario_config(task.scenario, task.humans, task.config))
+        try:
+            obs, info = env.reset(seed=0, options=task.options)
+            agent = task.spec.make(env, seed=0)
+            agent.reset(obs, info)
+            for _ in range(3):
+                obs, _r, terminated, truncated, info = env.step(agent.act(obs, info))
+                if terminated or truncated:
+                    break
+        finally:
+            env.close()
+    except Exception:  # noqa: BLE001 -- the episode itself reports what is wrong
+        pass
+
+
+def run_task(task: Task):
+    """Warm up (:func:`warm_up`), then run the task's episode; returns ``(order, row, trajectory)``."""
+    warm_up(task)
     row, traj = run_episode(
         task.spec, task.scenario, task.seed, task.humans, task.config, options=task.options, trajectory=True
     )
@@ -55,21 +86,10 @@ def _run_task(task: Task):
     return task.order, row, traj
 
 
-def _worker_init() -> None:
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    os.environ.setdefault("MKL_NUM_THREADS", "1")
-    try:
-        import torch  # optional (the RL extra) and heavy: only in workers, only if installed
-
-        torch.set_num_threads(1)
-    except ImportError:
-        pass
-
-
 def _failed(task: Task, message: str) -> tuple[dict, dict]:
     row = {c: None for c in EPISODE_COLUMNS}
     row.update(agent=task.spec.label, episode=task.episode, seed=task.seed, scenario=task.scenario,
-               outcome="error", success=0, steps=0, error=message)  # fmt: skip
+               outcome="error", success=0, steps=0, error=message[:300])  # fmt: skip
     return row, empty_trajectory()
 
 
@@ -78,39 +98,35 @@ def _first_line(exc: BaseException) -> str:
     return lines[0] if lines else type(exc).__name__
 
 
-def _execute_pool(tasks: list[Task], workers: int, bar, results: dict) -> None:
-    ctx = mp.get_context("spawn")
-    with ProcessPoolExecutor(min(workers, len(tasks)), mp_context=ctx, initializer=_worker_init) as pool:
-        futures = {pool.submit(_run_task, t): t for t in tasks}
-        for fut in as_completed(futures):
-            task = futures[fut]
-            try:
-                order, row, traj = fut.result()
-                results[order] = (row, traj)
-            except BrokenProcessPool:
-                results[task.order] = _failed(task, "BrokenProcessPool: a worker process died")
-            except Exception as exc:  # noqa: BLE001 -- e.g. an unpicklable result
-                results[task.order] = _failed(task, f"{type(exc).__name__}: {_first_line(exc)}")
-            bar.update(1)
+def execute(tasks: list[Task], workers: int, progress: bool, desc: str, *, timeout: float | None = None,
+            on_result=None) -> list[tuple[dict, dict]]:  # fmt: skip
+    """Run tasks; returns their ``(row, trajectory)`` in task order; ``on_result(task, row, traj)`` is
+    called as each one finishes (the run journal).
 
-
-def execute(tasks: list[Task], workers: int, progress: bool, desc: str) -> list[tuple[dict, dict]]:
-    """Run tasks (in-process for 1 worker, else a spawn process pool); results in task order.
-
-    An exception inside an episode is caught there (outcome ``error``). If a worker process dies
-    outright (e.g. a segfault), the episodes that had not finished are reported as errors and the
-    finished ones are kept.
+    One worker and no ``timeout`` run in this process; otherwise a fault-tolerant spawn pool
+    (:func:`~astarlab.evaluation.pool.run_pool`) of ``workers`` processes: an exception inside an
+    episode is caught there (outcome ``error``), a worker that dies costs only its own episode
+    (retried once on a fresh worker, then reported as an error) and an episode running longer than
+    ``timeout`` seconds is ended as an error. An interrupt propagates (after the pool is shut down);
+    everything finished before it has gone through ``on_result``.
     """
     results: dict[int, tuple[dict, dict]] = {}
     bar = tqdm(total=len(tasks), desc=desc, disable=not progress, unit="ep", dynamic_ncols=True)
+
+    def done(task: Task, row: dict, traj: dict) -> None:
+        results[task.order] = (row, traj)
+        if on_result is not None:
+            on_result(task, row, traj)
+        bar.update(1)
+
     try:
-        if workers <= 1 or len(tasks) <= 1:
+        if (workers <= 1 and not timeout) or not tasks:
             for task in tasks:
-                order, row, traj = _run_task(task)
-                results[order] = (row, traj)
-                bar.update(1)
+                _, row, traj = run_task(task)
+                done(task, row, traj)
         else:
-            _execute_pool(tasks, workers, bar, results)
+            run_pool(tasks, run_task, workers, timeout, lambda t, res: done(t, res[1], res[2]),
+                     lambda t, msg: done(t, *_failed(t, msg)), warm=warm_up)  # fmt: skip
     finally:
         bar.close()
     return [results[t.order] for t in tasks]
@@ -182,17 +198,26 @@ def _check_known(specs: list[AgentSpec]) -> None:
             raise EvaluationError(f"unknown agent {s.name!r}; valid: {', '.join(known)}")
 
 
+def _smoke(env, spec: AgentSpec, obs, info, scenario: str) -> None:
+    """Build ``spec``'s agent on ``env`` and let it act once: a bad parameter that an agent checks only
+    when it plans or acts fails here, in a second, not in every episode."""
+    agent = spec.make(env, seed=0)
+    agent.reset(obs, info)
+    agent.act(obs, info)
+    _WARM.add((spec.name, scenario))  # this process has compiled what the agent uses
+
+
 def _build_agents(env, specs: list[AgentSpec], scenario: str, skip_unavailable: list | None) -> None:
     """Reset ``env`` and build every agent on it once (see :func:`validate_inputs`)."""
     try:
-        env.reset(seed=0)
+        obs, info = env.reset(seed=0)
     except Exception as exc:  # noqa: BLE001
         raise EvaluationError(
             f"cannot reset scenario {scenario!r}: {type(exc).__name__}: {_first_line(exc)}"
         ) from None
     for s in list(specs):
         try:
-            s.make(env)
+            _smoke(env, s, obs, info, scenario)
         except (ImportError, OSError) as exc:
             if skip_unavailable is None:
                 raise EvaluationError(f"agent {s.label!r}: {_first_line(exc)}") from None
@@ -213,7 +238,8 @@ def validate_inputs(
     """Validate everything up front (raises :class:`EvaluationError` with a one-line message).
 
     Cheap checks first (numbers, scenario, agent names), then the output folder (``out`` unless
-    None), then one env and every agent are built once (unknown parameters, missing checkpoints).
+    None), then one env is reset and every agent is built on it, reset and asked for one action
+    (unknown or bad parameters, missing checkpoints: an error in a second, not one per episode).
     With a list ``skip_unavailable``, agents that cannot be built for lack of a module or a file
     (e.g. no PPO checkpoint) are removed from ``specs`` and appended there as ``(spec, reason)``.
     """
@@ -273,6 +299,47 @@ def _write_run(out: Path, table: Table, trajs: dict, cfg: dict, meta: dict, plot
         plot_metrics(out / "metrics.png", table)
 
 
+def _open_journal(out: Path, meta: dict, resume: bool) -> tuple[Journal, dict]:
+    """The run's journal in ``out`` and, with ``resume``, the episodes it already holds."""
+    path = out / JOURNAL_NAME
+    done = read_journal(path, meta) if resume and path.exists() else {}
+    if resume and not path.exists():
+        print(f"astarlab-evaluate: note: --resume: no {path} yet, running every episode", file=sys.stderr)
+    try:
+        return Journal(path, meta, fresh=not (resume and path.exists())), done
+    except OSError as exc:
+        raise EvaluationError(f"--out {out}: cannot write {path.name} ({exc.strerror or exc})") from None
+
+
+def _finish(out, results: dict, labels: list[str], cfg: dict, meta: dict, plots: bool) -> Table:
+    """The summary of the finished episodes in ``results``; written into ``out`` (unless False) through
+    a staging folder (:class:`~astarlab.evaluation.output.Staging`). ``table.written`` lists the files."""
+    finished = list(results.values())
+    rows = sorted((r for r, _ in finished), key=lambda r: (labels.index(r["agent"]), r["episode"]))
+    table = summarize(rows, labels)
+    table.episodes = rows
+    table.written = []
+    if out is False:
+        return table
+    table.out = out
+    stage = Staging(out)
+    try:
+        trajs = {(r["agent"], r["episode"]): t for r, t in finished}
+        _write_run(stage.dir, table, trajs, cfg, meta, plots)
+        table.written = stage.publish(also=(JOURNAL_NAME,))
+    except Exception as exc:  # noqa: BLE001 -- disk full, a plot failing, ...
+        stage.discard()
+        raise OutputError(
+            f"cannot write the results into {out}: {type(exc).__name__}: {_first_line(exc)}; the "
+            f"{len(rows)} finished episode(s) are kept in {out / JOURNAL_NAME} (rerun with --resume)"
+        ) from exc
+    return table
+
+
+def _interrupt_name(exc: BaseException) -> str:
+    return exc.name if isinstance(exc, Interrupted) else "SIGINT"
+
+
 def run(
     agents: Iterable = DEFAULT_AGENTS,
     scenario: str = "lab",
@@ -288,15 +355,26 @@ def run(
     plots: bool = True,
     validate: bool = True,
     skip_unavailable: bool = False,
+    episode_timeout: float | None = None,
+    resume: bool = False,
 ) -> Table:
     """Evaluate ``agents`` on ``episodes`` seeded episodes of ``scenario``; write results to ``out``.
 
     Returns the per-agent summary :class:`Table` (``.rows``, ``.to_markdown()``); its ``.episodes``
-    holds every per-episode row and ``.out`` the output folder. ``out=None`` writes to
-    ``results/<suite or scenario>``; ``out=False`` writes nothing. Bad input raises
-    :class:`EvaluationError` before any episode runs. ``skip_unavailable=True`` (the suites' default
-    agent list) drops, with a warning, an agent whose module or file is missing (e.g. no PPO
+    holds every per-episode row, ``.out`` the output folder and ``.written`` the files this run wrote.
+    ``out=None`` writes to ``results/<suite or scenario>``; ``out=False`` writes nothing. Bad input
+    raises :class:`EvaluationError` before any episode runs. ``skip_unavailable=True`` (the suites'
+    default agent list) drops, with a warning, an agent whose module or file is missing (e.g. no PPO
     checkpoint) instead of failing; an explicit agent list stays strict.
+
+    Every finished episode is appended to ``<out>/episodes.jsonl`` as it ends
+    (:mod:`~astarlab.evaluation.journal`); ``resume=True`` keeps the episodes already there (the run's
+    arguments must match, else :class:`EvaluationError`) and runs only the others, giving the same
+    rows and tables as an uninterrupted run. ``episode_timeout`` (seconds; None: none) ends an episode
+    that runs longer as an error; with it, or ``workers > 1``, episodes run in worker processes. An
+    interrupt (``KeyboardInterrupt`` or :class:`~astarlab.evaluation.common.Interrupted`) writes the
+    finished episodes with the summary marked partial, then propagates. :class:`OutputError` if the
+    final files cannot be written (the journal is kept).
     """
     specs = [parse_agent(a) for a in ([agents] if isinstance(agents, (str, AgentSpec)) else agents)]
     cfg = scenario_config(scenario, humans, config)
@@ -308,18 +386,36 @@ def run(
         validate_inputs(specs, scenario, episodes, humans, workers, cfg, where, skipped)
         for s, why in skipped or []:
             print(f"astarlab-evaluate: warning: skipping agent {s.label!r}: {why}", file=sys.stderr)
+    meta = dict(scenario=scenario, episodes=episodes, seed=seed, humans=humans, config=config,
+                suite=suite, agents=[s.label for s in specs])  # fmt: skip
+    tasks = _run_tasks(specs, scenario, episodes, seed, humans, config)
+    run_opts = dict(workers=int(workers), progress=progress, timeout=episode_timeout, resume=resume)
+    return _run_journaled(tasks, out, cfg, meta, plots, run_opts)
+
+
+def _run_journaled(tasks: list[Task], out, cfg: dict, meta: dict, plots: bool, opts: dict) -> Table:
+    """Run ``tasks`` with the journal in ``out`` (resumed with ``opts["resume"]``) and write the results
+    (partial ones on an interrupt, which then propagates with the partial table as ``exc.table``)."""
+    journal, results = None, {}
     if out is not False:
         out = check_out(out)
-    tasks = _run_tasks(specs, scenario, episodes, seed, humans, config)
-    results = execute(tasks, int(workers), progress, desc=f"{suite or scenario}")
-    labels = [s.label for s in specs]
-    rows = sorted((r for r, _ in results), key=lambda r: (labels.index(r["agent"]), r["episode"]))
-    trajs = {(r["agent"], r["episode"]): t for r, t in results}
-    table = summarize(rows, labels)
-    table.episodes = rows
-    if out is not False:
-        table.out = out
-        meta = dict(scenario=scenario, episodes=episodes, seed=seed, humans=humans, config=config,
-                    suite=suite, agents=labels)  # fmt: skip
-        _write_run(out, table, trajs, cfg, meta, plots)
-    return table
+        journal, results = _open_journal(out, meta, opts["resume"])
+    todo = [t for t in tasks if t.order not in results]
+    import scipy.stats  # noqa: F401 -- the summary needs it; loaded now, an interrupt's write is quick
+
+    def record(task: Task, row: dict, traj: dict) -> None:
+        results[task.order] = (row, traj)
+        if journal is not None:
+            journal.append(task.order, row, traj)
+
+    try:
+        execute(todo, opts["workers"], opts["progress"], desc=f"{meta['suite'] or meta['scenario']}",
+                timeout=opts["timeout"], on_result=record)  # fmt: skip
+    except (KeyboardInterrupt, Interrupted) as exc:
+        status = f"partial: {len(results)} of {len(tasks)} episodes (interrupted by {_interrupt_name(exc)})"
+        exc.table = _finish(out, results, meta["agents"], cfg, {**meta, "status": status}, plots=False)
+        raise
+    finally:
+        if journal is not None:
+            journal.close()
+    return _finish(out, results, meta["agents"], cfg, meta, plots)

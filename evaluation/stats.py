@@ -1,6 +1,11 @@
-"""Statistics: mean with a Student-t interval, proportions with a Wilson interval, and the per-agent
-summary of a run (:func:`summarize`; columns in :data:`SUMMARY_HEADERS`, ranges in
-:data:`SUMMARY_BOUNDS`)."""
+"""Statistics: the mean with a Student-t or a percentile-bootstrap interval, proportions with a Wilson
+interval, and the per-agent summary of a run (:func:`summarize`; columns in :data:`SUMMARY_HEADERS`).
+
+The summary's metric intervals are seeded percentile bootstraps (:func:`bootstrap_ci`): the interval's
+ends are means of resamples of the data, so they never leave the range of the observed values -- a
+minimum distance, a count or a length never gets a negative bound and SPL stays in [0, 1], even with
+three episodes (a Student-t interval there is wide enough to cross zero). The bootstrap is seeded, so
+a summary is reproducible. :func:`mean_ci` keeps the Student-t interval for callers who want it."""
 
 from __future__ import annotations
 
@@ -34,6 +39,39 @@ def mean_ci(values, confidence: float = 0.95) -> tuple[float, float, float]:
         return (m, m, m)
     half = float(stats.t.ppf(0.5 + confidence / 2.0, n - 1)) * sd / math.sqrt(n)
     return (m, m - half, m + half)
+
+
+#: Resamples and seed of the summary's bootstrap intervals (:func:`bootstrap_ci`).
+BOOTSTRAP_RESAMPLES = 4999
+BOOTSTRAP_SEED = 20240607
+
+
+def bootstrap_ci(values, confidence: float = 0.95) -> tuple[float, float, float]:
+    """Mean and seeded percentile-bootstrap interval (``scipy.stats.bootstrap``, method ``percentile``,
+    :data:`BOOTSTRAP_RESAMPLES` resamples, seed :data:`BOOTSTRAP_SEED`); non-finite values are dropped.
+
+    The ends are quantiles of resampled means, hence inside ``[min(values), max(values)]`` and so inside
+    any range the quantity has. Empty input gives NaNs; one value ``(x, nan, nan)``; constant data
+    ``(c, c, c)``.
+    """
+    from scipy import stats  # on use: scipy.stats takes a second to import
+
+    x = np.asarray([v for v in values if v is not None], dtype=float)
+    x = x[np.isfinite(x)]
+    n = len(x)
+    if n == 0:
+        return (math.nan, math.nan, math.nan)
+    m = float(np.mean(x))
+    if n == 1:
+        return (m, math.nan, math.nan)
+    if float(np.ptp(x)) == 0.0:
+        return (m, m, m)
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    res = stats.bootstrap((x,), np.mean, confidence_level=confidence, n_resamples=BOOTSTRAP_RESAMPLES,
+                          method="percentile", rng=rng)  # fmt: skip
+    lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
+    lo_d, hi_d = float(np.min(x)), float(np.max(x))  # guard the last ulp of the resampled means
+    return (m, min(max(lo, lo_d), m), max(min(hi, hi_d), m))
 
 
 def wilson_ci(k: int, n: int, confidence: float = 0.95) -> tuple[float, float, float]:
@@ -80,7 +118,7 @@ _ALL_METRICS = ("min_obstacle_dist_m", "min_person_dist_m", "time_near_person_s"
                 "replans", "step_wall_ms")  # fmt: skip
 
 
-#: The range of each summarised quantity (confidence intervals are clipped to it).
+#: The range of each summarised quantity (its bootstrap interval stays inside it; see the module doc).
 SUMMARY_BOUNDS = {
     k: (0.0, math.inf)
     for k in (
@@ -118,10 +156,7 @@ def summarize(episodes: Sequence[dict], agents: Sequence[str] | None = None) -> 
                 vals = [nan_float(r.get("planning_time_s")) * 1000.0 for r in pool]
             else:
                 vals = [nan_float(r.get(key)) for r in pool]
-            m, lo, hi = mean_ci(vals)
-            lo_b, hi_b = SUMMARY_BOUNDS.get(key, (-math.inf, math.inf))
-            if math.isfinite(lo):  # a t-interval may leave a quantity's range: clip it
-                lo, hi = max(lo, lo_b), min(hi, hi_b)
+            m, lo, hi = bootstrap_ci(vals)
             row[key], row[key + "_lo"], row[key + "_hi"] = m, lo, hi
         rows.append(row)
     return Table(rows, list(SUMMARY_HEADERS), SUMMARY_HEADERS, title="per-agent summary (mean [95 % CI])",

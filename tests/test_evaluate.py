@@ -139,7 +139,7 @@ def test_a_crashing_episode_is_reported_and_the_others_complete(tmp_path, monkey
 
     def reset(self, obs, info=None):
         resets["n"] += 1
-        self._doomed = resets["n"] == 2  # the second APF episode
+        self._doomed = resets["n"] == 3  # the second APF episode (reset 1 is the up-front smoke test)
         return original_reset(self, obs, info)
 
     def act(self, obs, info=None):
@@ -242,7 +242,7 @@ def test_bad_input_exits_non_zero_with_one_line(tmp_path, args, needle):
     if "--out" not in args:
         args += ["--out", str(tmp_path / "out")]
     res = _cli(*args, "--episodes", "1", "--no-progress") if "--episodes" not in args else _cli(*args)
-    assert res.returncode != 0
+    assert res.returncode == 2  # bad input
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1, res.stderr
     assert needle in lines[0] and "Traceback" not in res.stderr

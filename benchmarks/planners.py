@@ -51,6 +51,7 @@ from astarlab.planners import (
     geodesic_distance,
     loop_optimize,
     plan,
+    theta_star,
 )
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "movingai"
@@ -334,6 +335,89 @@ def bench_anyangle(args) -> None:
                   f"{opt.checks:>7} {opt.length:>8.4f} {ratios[0]:>7.4f} {ratios[1]:>9.4f} {ratios[2]:>7.4f}")
 
 
+def random_rect_grid(n: int, seed: int = 0, fill: float = 0.20) -> OccupancyGrid:
+    """``n x n`` with random axis-aligned rectangles (sides ``n/200`` to ``n/20`` cells) covering ~``fill``,
+    the four corner regions kept free: long open stretches between obstacles, where Theta*'s line of sight
+    checks are long."""
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((n, n), bool)
+    lo, hi = max(2, n // 200), max(3, n // 20)
+    while occ.mean() < fill:
+        sides = rng.integers(lo, hi, size=(64, 2))
+        for (rh, rw), (r, c) in zip(sides, rng.random((64, 2))):
+            r0, c0 = int(r * (n - rh)), int(c * (n - rw))
+            occ[r0:r0 + rh, c0:c0 + rw] = True
+    k = max(8, n // 100)
+    for r, c in ((0, 0), (0, n - k), (n - k, 0), (n - k, n - k)):
+        occ[r:r + k, c:c + k] = False
+    return OccupancyGrid.from_array(occ)
+
+
+def random_cell_grid(n: int, seed: int = 0, fill: float = 0.20) -> OccupancyGrid:
+    """``n x n`` with every cell blocked with probability ``fill`` (corner cells free): short lines of
+    sight, many small detours -- here the open list, not the line of sight, costs Theta* most."""
+    occ = np.random.default_rng(seed).random((n, n)) < fill
+    occ[0, 0] = occ[0, n - 1] = occ[n - 1, 0] = occ[n - 1, n - 1] = False
+    return OccupancyGrid.from_array(occ)
+
+
+def _theta_vs_astar(grid, probs, repeats):
+    """Best-of-``repeats`` times of A* (the paper's Euclidean h, the one Theta* uses) and Theta* on each
+    problem, interleaved; returns ``(A* times, Theta* times, Theta*/A* lengths)``."""
+    t_a, t_t, lr = [], [], []
+    for s, g in probs:
+        dt_a, a = best_of(lambda s=s, g=g: astar(grid, s, g), repeats)
+        dt_t, t = best_of(lambda s=s, g=g: theta_star(grid, s, g), repeats)
+        assert a.found == t.found
+        t_a.append(dt_a)
+        t_t.append(dt_t)
+        if a.found and a.length > 0:
+            lr.append(t.length / a.length)
+    return t_a, t_t, lr
+
+
+def _theta_row(label, size, grid, probs, repeats, clear_ms=None) -> float:
+    t_a, t_t, lr = _theta_vs_astar(grid, probs, repeats)
+    ratio = sum(t_t) / sum(t_a)
+    worst = max(b / a for a, b in zip(t_a, t_t))
+    clr = f"{clear_ms:>7.1f}" if clear_ms is not None else f"{'-':>7}"
+    print(f"  {label:<22} {size:>9} {len(probs):>3} {sum(t_a) * 1e3:>10.1f} {sum(t_t) * 1e3:>10.1f} "
+          f"{ratio:>6.2f} {worst:>6.2f} {clr} {statistics.mean(lr) if lr else math.nan:>7.4f}", flush=True)
+    return ratio
+
+
+def bench_theta(args) -> None:
+    """Theta* against A* on the same problems: big random grids and the Moving AI maps."""
+    print(f"\nTheta* vs A* (h = Euclid for both), same problems, interleaved, best of {args.theta_repeats} "
+          "(warm: compiled, the grid's clearance map cached); times in ms, summed over the problems")
+    print(f"  {'grid':<22} {'size':>9} {'n':>3} {'A* ms':>10} {'theta* ms':>10} {'ratio':>6} {'worst':>6} "
+          f"{'clr ms':>7} {'len/A*':>7}")
+    ratios = []
+    for n in args.theta_sizes:
+        for label, make in (("random rectangles 20%", random_rect_grid),
+                            ("random cells 20%", random_cell_grid)):
+            grid = make(n)
+            t0 = time.perf_counter()
+            theta_star(grid, (0, 0), (0, 0))  # builds and caches the clearance map (timed here, not below)
+            clear_ms = (time.perf_counter() - t0) * 1e3
+            probs = [((0, 0), (n - 1, n - 1)), ((n - 1, 0), (0, n - 1)), ((0, n // 2), (n - 1, n // 3))]
+            probs = [(s, g) for s, g in probs if not (grid.occupied[s] or grid.occupied[g])]
+            ratios.append(_theta_row(label, f"{n}x{n}", grid, probs, args.theta_repeats, clear_ms))
+    if DATA.is_dir() and args.theta_per_map > 0:
+        for name in args.maps or sorted(p.name[:-4] for p in DATA.glob("*.map")):
+            grid = OccupancyGrid.from_movingai(DATA / f"{name}.map")
+            scen = read_scen(DATA / f"{name}.map.scen")
+            step = max(1, len(scen) // args.theta_per_map)
+            probs = [((sy, sx), (gy, gx)) for sx, sy, gx, gy, _ in scen[::step][: args.theta_per_map]]
+            theta_star(grid, probs[0][0], probs[0][0])
+            ratios.append(_theta_row(name, f"{grid.width}x{grid.height}", grid, probs, args.theta_repeats))
+    print("  ratio = total Theta* time / total A* time; worst = the largest per-problem ratio; clr ms = one "
+          "build of the clearance map Theta*'s line of sight uses (once per grid, then cached);\n"
+          "  len/A* = mean Theta* length over A*'s")
+    met = "met" if all(r <= 3.0 for r in ratios) else "NOT met"
+    print(f"  goal Theta* within 3x of A*: {met} (largest ratio {max(ratios):.2f})")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--per-map", type=int, default=100, help="problems per Moving AI map")
@@ -348,6 +432,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip-movingai", action="store_true")
     ap.add_argument("--skip-lab", action="store_true", help="skip the 400 x 280 grid part")
     ap.add_argument("--skip-anyangle", action="store_true", help="skip the exact any-angle part (lab map)")
+    ap.add_argument("--skip-theta", action="store_true", help="skip the Theta*-vs-A* part")
+    ap.add_argument("--theta-sizes", type=int, nargs="*", default=[2000, 4000],
+                    help="sides of the random grids of the Theta* part")
+    ap.add_argument("--theta-per-map", type=int, default=20, help="Theta* part: problems per Moving AI map")
+    ap.add_argument("--theta-repeats", type=int, default=2, help="Theta* part: best of this many timings")
     args = ap.parse_args(argv)
 
     # warm numba's cache (compiles on a cold cache) before timing anything
@@ -365,6 +454,8 @@ def main(argv: list[str] | None = None) -> int:
         bench_lab(args)
     if not args.skip_anyangle:
         bench_anyangle(args)
+    if not args.skip_theta:
+        bench_theta(args)
     return 0
 
 

@@ -117,6 +117,123 @@ def los_corner_safe(occ, W, r0, c0, r1, c1):
     return True
 
 
+CLEAR_CAP = 65535  # clearance values saturate here (uint16); a smaller value only means shorter jumps
+
+
+@njit(cache=True)
+def clearance_kernel(occ, H, W, out):
+    """Chessboard distance of every cell to the nearest occupied cell, into the flat ``uint16`` ``out``.
+
+    ``out[n] = min over occupied o of max(|row - row_o|, |col - col_o|)`` (0 on occupied cells),
+    saturated at :data:`CLEAR_CAP` (also the value of every cell of a grid without obstacles):
+    every cell within chessboard distance ``out[n] - 1`` of ``n`` is free. The two raster passes
+    with the 3 x 3 unit mask (Rosenfeld & Pfaltz) compute this metric exactly; cells outside the
+    grid do not count as obstacles.
+    """
+    for r in range(H):
+        for c in range(W):
+            n = r * W + c
+            if occ[n]:
+                out[n] = 0
+                continue
+            best = CLEAR_CAP
+            if c > 0:
+                best = min(best, out[n - 1] + 1)
+            if r > 0:
+                best = min(best, out[n - W] + 1)
+                if c > 0:
+                    best = min(best, out[n - W - 1] + 1)
+                if c + 1 < W:
+                    best = min(best, out[n - W + 1] + 1)
+            out[n] = min(best, CLEAR_CAP)
+    for r in range(H - 1, -1, -1):
+        for c in range(W - 1, -1, -1):
+            n = r * W + c
+            best = np.int64(out[n])
+            if best <= 1:
+                continue
+            if c + 1 < W:
+                best = min(best, out[n + 1] + 1)
+            if r + 1 < H:
+                best = min(best, out[n + W] + 1)
+                if c + 1 < W:
+                    best = min(best, out[n + W + 1] + 1)
+                if c > 0:
+                    best = min(best, out[n + W - 1] + 1)
+            out[n] = best
+
+
+@njit(inline="always")
+def _skip_free(clr, W, nx, ny, x, y, ix, iy):
+    """The walk state of :func:`los_corner_safe` after the longest run of steps from ``(x, y)`` (after
+    ``ix`` column and ``iy`` row crossings) that stays within the free square around ``(x, y)``
+    that ``clr`` guarantees; returns ``(ix, iy, done)`` (``done``: the rest of the segment is free).
+
+    With ``k = clr - 1``, every cell within chessboard distance ``k`` is free, so the walk may
+    take, unchecked, every crossing before the first one that would leave that square: column
+    crossing ``ix + k`` or row crossing ``iy + k``, whichever the segment meets first (column
+    crossing ``j`` lies at parameter ``(2j + 1) / (2 nx)``, row crossing ``i`` at
+    ``(2i + 1) / (2 ny)``; a tie is one diagonal step through a corner, left out whole). The
+    other axis then counts its crossings strictly before that one, in integers."""
+    k = np.int64(clr[y * W + x]) - 1
+    jc = ix + k
+    ir = iy + k
+    if jc < nx and (ir >= ny or (2 * jc + 1) * ny <= (2 * ir + 1) * nx):
+        m = ((2 * jc + 1) * ny - 1) // nx  # odd m = 2i + 1 with m * nx < (2 jc + 1) * ny
+        return jc, (m + 1) // 2, False
+    if ir < ny:
+        m = ((2 * ir + 1) * nx - 1) // ny
+        return (m + 1) // 2, ir, False
+    return nx, ny, True
+
+
+@njit(cache=True)
+def los_corner_safe_clear(clr, W, r0, c0, r1, c1):
+    """:func:`los_corner_safe` (the same answer for every segment) on the clearance map ``clr`` of
+    :func:`clearance_kernel` instead of the cells (``clr == 0`` exactly on occupied cells): where the
+    current cell is more than 3 cells from every obstacle the walk jumps, unchecked, to the last cell
+    it would visit inside the free square around it (:func:`_skip_free`), so a segment through open
+    space costs a few jumps instead of one step per cell. Near obstacles it takes the same single
+    checked steps as :func:`los_corner_safe`."""
+    dx = c1 - c0
+    dy = r1 - r0
+    sx = 1 if dx >= 0 else -1
+    sy = 1 if dy >= 0 else -1
+    nx = abs(dx)
+    ny = abs(dy)
+    x = c0
+    y = r0
+    if clr[y * W + x] == 0:
+        return False
+    ix = 0
+    iy = 0
+    while ix < nx or iy < ny:
+        if clr[y * W + x] > 3:
+            ix, iy, done = _skip_free(clr, W, nx, ny, x, y, ix, iy)
+            if done:
+                return True
+            x = c0 + sx * ix
+            y = r0 + sy * iy
+            continue
+        d = (1 + 2 * ix) * ny - (1 + 2 * iy) * nx
+        if d == 0:
+            if clr[y * W + x + sx] == 0 or clr[(y + sy) * W + x] == 0:
+                return False
+            x += sx
+            y += sy
+            ix += 1
+            iy += 1
+        elif d < 0:
+            x += sx
+            ix += 1
+        else:
+            y += sy
+            iy += 1
+        if clr[y * W + x] == 0:
+            return False
+    return True
+
+
 @njit(cache=True)
 def los(occ, W, r0, c0, r1, c1, mode):
     if mode == LOS_BRESENHAM:

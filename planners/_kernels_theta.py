@@ -13,6 +13,7 @@ from numba import njit
 from ._kernels_heap import (
     G_EPS,
     HIGH,
+    LOS_BRESENHAM,
     LOW,
     SQRT2,
     STATUS_FOUND,
@@ -21,24 +22,34 @@ from ._kernels_heap import (
     pop2,
     push2,
 )
-from ._kernels_los import los
+from ._kernels_los import los_bresenham, los_corner_safe_clear
 
 
 # ------------------------------------------------------------------ Theta*
 @njit(inline="always")
-def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, W, los_mode, g, sp, opk, clk, gr, gc,
+def _sees(occ, clr, W, r0, c0, r1, c1, los_mode):
+    if los_mode == LOS_BRESENHAM:
+        return los_bresenham(occ, W, r0, c0, r1, c1)
+    return los_corner_safe_clear(clr, W, r0, c0, r1, c1)
+
+
+@njit(inline="always")
+def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, clr, W, los_mode, g, sp, opk, clk, gr, gc,
                  weight, hf, hg, hn, size):
     st = sp[nb] & HIGH
     if st == clk:
         return size
-    # path 2 (any-angle): straight from the parent of cur when it sees nb
-    if pp != cur and los(occ, W, pr, pc, nr, nc, los_mode):
-        dr = nr - pr
-        dc = nc - pc
-        ng = g[pp] + math.sqrt(dr * dr + dc * dc)
+    ng1 = gcur + mc  # path 1: the grid edge cur -> nb
+    dr = nr - pr
+    dc = nc - pc
+    ng2 = g[pp] + math.sqrt(dr * dr + dc * dc)  # path 2 (any-angle): straight from the parent of cur
+    if st == opk and ng1 + G_EPS >= g[nb] and ng2 + G_EPS >= g[nb]:
+        return size  # neither path improves nb, whatever the line of sight says: skip the check
+    if pp != cur and _sees(occ, clr, W, pr, pc, nr, nc, los_mode):
+        ng = ng2
         par = pp
-    else:  # path 1: the grid edge cur -> nb
-        ng = gcur + mc
+    else:
+        ng = ng1
         par = cur
     if st == opk and ng + G_EPS >= g[nb]:
         return size
@@ -50,7 +61,7 @@ def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, W, los_mode, g, sp,
 
 
 @njit(inline="always")
-def _expand_theta(occ, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf, hg, hn, size):
+def _expand_theta(occ, clr, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf, hg, hn, size):
     """Relax the eight neighbours of the closed node ``cur`` (stamp and parent ``v``), no corner cutting."""
     gcur = g[cur]
     r = cur // W
@@ -63,34 +74,34 @@ def _expand_theta(occ, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, 
     rt = c + 1 < W and occ[cur + 1] == 0
     lt = c > 0 and occ[cur - 1] == 0
     if up:
-        size = _relax_theta(cur + W, r + 1, c, cur, gcur, 1.0, pp, pr, pc, occ, W, los_mode, g, sp,
+        size = _relax_theta(cur + W, r + 1, c, cur, gcur, 1.0, pp, pr, pc, occ, clr, W, los_mode, g, sp,
                             opk, clk, gr, gc, weight, hf, hg, hn, size)
     if dn:
-        size = _relax_theta(cur - W, r - 1, c, cur, gcur, 1.0, pp, pr, pc, occ, W, los_mode, g, sp,
+        size = _relax_theta(cur - W, r - 1, c, cur, gcur, 1.0, pp, pr, pc, occ, clr, W, los_mode, g, sp,
                             opk, clk, gr, gc, weight, hf, hg, hn, size)
     if rt:
-        size = _relax_theta(cur + 1, r, c + 1, cur, gcur, 1.0, pp, pr, pc, occ, W, los_mode, g, sp,
+        size = _relax_theta(cur + 1, r, c + 1, cur, gcur, 1.0, pp, pr, pc, occ, clr, W, los_mode, g, sp,
                             opk, clk, gr, gc, weight, hf, hg, hn, size)
     if lt:
-        size = _relax_theta(cur - 1, r, c - 1, cur, gcur, 1.0, pp, pr, pc, occ, W, los_mode, g, sp,
+        size = _relax_theta(cur - 1, r, c - 1, cur, gcur, 1.0, pp, pr, pc, occ, clr, W, los_mode, g, sp,
                             opk, clk, gr, gc, weight, hf, hg, hn, size)
     if up and rt and occ[cur + W + 1] == 0:
-        size = _relax_theta(cur + W + 1, r + 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, W, los_mode, g,
+        size = _relax_theta(cur + W + 1, r + 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, W, los_mode, g,
                             sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
     if up and lt and occ[cur + W - 1] == 0:
-        size = _relax_theta(cur + W - 1, r + 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, W, los_mode, g,
+        size = _relax_theta(cur + W - 1, r + 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, W, los_mode, g,
                             sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
     if dn and rt and occ[cur - W + 1] == 0:
-        size = _relax_theta(cur - W + 1, r - 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, W, los_mode, g,
+        size = _relax_theta(cur - W + 1, r - 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, W, los_mode, g,
                             sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
     if dn and lt and occ[cur - W - 1] == 0:
-        size = _relax_theta(cur - W - 1, r - 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, W, los_mode, g,
+        size = _relax_theta(cur - W - 1, r - 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, W, los_mode, g,
                             sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
     return size
 
 
 @njit(cache=True, _nrt=False)
-def theta_star_kernel(occ, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hg, hn):
+def theta_star_kernel(occ, clr, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hg, hn):
     """Theta* (Nash et al. 2007) on the 8-connected grid without corner cutting, with the
     line of sight ``los_mode``. Same return layout as :func:`astar_kernel` (full-precision
     ``f`` keys here: Theta* costs are sums of arbitrary square roots); the waypoints are the
@@ -122,7 +133,8 @@ def theta_star_kernel(occ, H, W, start, goal, weight, los_mode, g, sp, gen, hf, 
         if size + 8 > cap:
             status = STATUS_HEAP_FULL
             break
-        size = _expand_theta(occ, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
+        size = _expand_theta(occ, clr, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf, hg, hn,
+                             size)
     if status == STATUS_FOUND:
         return status, g[goal], expansions
     return status, np.inf, expansions

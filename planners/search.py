@@ -163,28 +163,47 @@ def _key_params(n: int, h: int, w: int, weight: float) -> tuple[float, int, floa
 
 
 _BITSETS: OrderedDict[tuple, tuple] = OrderedDict()
+_CLEARANCE: OrderedDict[tuple, tuple] = OrderedDict()
 
 
-def _bitsets(grid: OccupancyGrid, occ: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Row/column bitsets of the grid for jump point search, cached per occupancy array.
+def _per_grid(cache: OrderedDict, grid: OccupancyGrid, occ: np.ndarray, build):
+    """``build()`` for this grid's cells, cached per occupancy array (at most four entries).
 
     A cached entry is reused only if the grid's cells still equal the copy taken when it was
     built (a ~25 us comparison on 512 x 512), so editing a grid in place is safe."""
     key = (id(grid.occupied), grid.occupied.shape)
-    entry = _BITSETS.get(key)
+    entry = cache.get(key)
     if entry is not None:
-        copy, rb, cb = entry
+        copy, value = entry
         same = (np.array_equal(copy.view(np.uint64), occ.view(np.uint64)) if occ.size % 8 == 0
                 else np.array_equal(copy, occ))
         if same:
-            _BITSETS.move_to_end(key)
-            return rb, cb
+            cache.move_to_end(key)
+            return value
+    value = build()
+    cache[key] = (occ.copy(), value)
+    if len(cache) > _MAX_WORKSPACES:
+        cache.popitem(last=False)
+    return value
+
+
+def _bitsets(grid: OccupancyGrid, occ: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row/column bitsets of the grid for jump point search (cached, see :func:`_per_grid`)."""
     h, w = grid.occupied.shape
-    rb, cb = KJ.build_bitsets(occ, h, w)
-    _BITSETS[key] = (occ.copy(), rb, cb)
-    if len(_BITSETS) > _MAX_WORKSPACES:
-        _BITSETS.popitem(last=False)
-    return rb, cb
+    return _per_grid(_BITSETS, grid, occ, lambda: KJ.build_bitsets(occ, h, w))
+
+
+def _clearance(grid: OccupancyGrid, occ: np.ndarray) -> np.ndarray:
+    """Every cell's chessboard distance to the nearest obstacle, flat ``uint16`` (Theta*'s fast line of
+    sight; cached, see :func:`_per_grid`)."""
+    h, w = grid.occupied.shape
+
+    def build():
+        out = np.empty(h * w, np.uint16)
+        KL.clearance_kernel(occ, h, w, out)
+        return out
+
+    return _per_grid(_CLEARANCE, grid, occ, build)
 
 
 def _workspace(n: int) -> _Workspace:
@@ -404,6 +423,12 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
     (any-angle waypoints); ``length`` is their polyline length in world units. With the
     corner-safe check and ``weight <= 1`` the length never exceeds the optimal 8-connected
     length. Errors and the no-path result are as for :func:`astar`.
+
+    This is basic Theta* (a line of sight per relaxed neighbour), made faster without changing
+    a single result: the check is skipped when neither the any-angle nor the grid-edge cost
+    would improve the neighbour, and the corner-safe check walks the grid's clearance map
+    (chessboard distance to the nearest obstacle, built once per grid and cached like jump point
+    search's bitsets), jumping through open space instead of stepping cell by cell.
     """
     check_grid(grid)
     sr, sc = check_cell(grid, start, "start")
@@ -417,10 +442,11 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
     res = grid.resolution
     grow = False
     s_node, g_node = sr * wd + sc, gr * wd + gc
+    clr = _clearance(grid, occ) if m == KH.LOS_CORNER_SAFE else np.zeros(1, np.uint16)
     while True:
         hf, hg, hn = ws.theta_heap(grow)
         status, length, exp = KT.theta_star_kernel(
-            occ, h, wd, s_node, g_node, w, m, ws.g, ws.sp, ws.next_gen(), hf, hg, hn)
+            occ, clr, h, wd, s_node, g_node, w, m, ws.g, ws.sp, ws.next_gen(), hf, hg, hn)
         if status != KH.STATUS_HEAP_FULL:
             break
         grow = True

@@ -36,6 +36,7 @@ from astarlab.planners import (
     plan,
     theta_star,
 )
+from astarlab.planners import _kernels_los as KL
 
 settings.register_profile(
     "astarlab-planners",
@@ -412,3 +413,52 @@ def test_corner_safe_refuses_what_plain_bresenham_accepts():
         grid2 = OccupancyGrid.from_array(occ2)
         assert line_of_sight(grid2, (0, 0), (2, 4), mode="bresenham")
         assert not line_of_sight(grid2, (0, 0), (2, 4), mode="corner_safe")
+
+
+def rooms_grid(rng, h: int, w: int) -> np.ndarray:
+    """A few random rectangles (and sometimes scattered cells) on an ``h x w`` grid: wide open areas,
+    where Theta*'s clearance line of sight jumps, next to walls, corners and narrow gaps."""
+    occ = np.zeros((h, w), bool)
+    for _ in range(int(rng.integers(0, 7))):
+        r, c = rng.integers(0, h), rng.integers(0, w)
+        occ[r:r + rng.integers(1, 15), c:c + rng.integers(1, 15)] = True
+    if rng.random() < 0.3:
+        occ |= rng.random((h, w)) < 0.02
+    return occ
+
+
+def test_clearance_map_is_the_chessboard_distance_to_the_nearest_obstacle():
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        h, w = (int(v) for v in rng.integers(1, 40, size=2))
+        occ = rooms_grid(rng, h, w)
+        clr = np.empty(h * w, np.uint16)
+        KL.clearance_kernel(occ.ravel().view(np.uint8), h, w, clr)
+        rr, cc = np.indices((h, w))
+        ref = np.full((h, w), KL.CLEAR_CAP)  # no obstacle at all: saturated everywhere
+        for r, c in np.argwhere(occ):
+            ref = np.minimum(ref, np.maximum(abs(rr - r), abs(cc - c)))
+        assert np.array_equal(clr.reshape(h, w), ref)
+
+
+def test_clearance_line_of_sight_equals_the_plain_walk_and_the_exact_reference():
+    """Theta*'s jumping line of sight gives the plain corner-safe walk's answer on every segment (many
+    random segments on open, walled and cluttered grids), and the exact rational reference's on a sample."""
+    rng = np.random.default_rng(11)
+    checked = jumped = 0
+    for trial in range(60):
+        h, w = (int(v) for v in rng.integers(2, 70, size=2))
+        occ = rooms_grid(rng, h, w)
+        flat = occ.ravel().view(np.uint8)
+        clr = np.empty(h * w, np.uint16)
+        KL.clearance_kernel(flat, h, w, clr)
+        ends = np.stack([rng.integers(0, h, 400), rng.integers(0, w, 400), rng.integers(0, h, 400),
+                         rng.integers(0, w, 400)], axis=1)
+        for k, (r0, c0, r1, c1) in enumerate(ends):
+            fast = KL.los_corner_safe_clear(clr, w, r0, c0, r1, c1)
+            assert fast == KL.los_corner_safe(flat, w, r0, c0, r1, c1), (trial, (r0, c0), (r1, c1))
+            jumped += clr[r0 * w + c0] > 3
+            if k < 15:
+                assert fast == exact_clear(occ, (r0, c0), (r1, c1))
+            checked += 1
+    assert checked == 24000 and jumped > 3000  # the jumps are exercised, not only the single steps

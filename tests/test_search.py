@@ -20,6 +20,7 @@ from astarlab.planners import (
     plan_world,
     theta_star,
 )
+from astarlab.planners import _kernels_los as KL
 from astarlab.planners import search as S
 
 SQRT2 = math.sqrt(2.0)
@@ -151,6 +152,113 @@ def test_buffers_reused_across_grids_and_heap_growth():
     again = astar(big, (0, 0), (59, 59), weight=0.0)
     assert again.length == ref.length and ws.bx.shape[0] > 16 and ws.hn.shape[0] >= ws.hf.shape[0]
     assert theta_star(big, (0, 0), (59, 59)).length == th_ref.length
+
+
+# ------------------------------------------------- Theta* against a transcription
+def _push(heap, f, g, node):
+    """The kernels' two-key binary heap (smaller f first, then larger g), transcribed: same ties."""
+    heap.append(None)
+    i = len(heap) - 1
+    while i > 0:
+        p = (i - 1) >> 1
+        pf, pg, _ = heap[p]
+        if pf < f or (pf == f and pg >= g):
+            break
+        heap[i] = heap[p]
+        i = p
+    heap[i] = (f, g, node)
+
+
+def _pop(heap):
+    top, last = heap[0], heap.pop()
+    size = len(heap)
+    if size:
+        f, g, _ = last
+        i = 0
+        while 2 * i + 1 < size:
+            c = 2 * i + 1
+            if c + 1 < size and (heap[c + 1][0] < heap[c][0] or
+                                 (heap[c + 1][0] == heap[c][0] and heap[c + 1][1] > heap[c][1])):
+                c += 1
+            if f < heap[c][0] or (f == heap[c][0] and g >= heap[c][1]):
+                break
+            heap[i] = heap[c]
+            i = c
+        heap[i] = last
+    return top[2]
+
+
+def reference_theta_star(grid, start, goal, los_mode):
+    """Basic Theta* as the kernel did it before its speed-ups: a line of sight check (the plain walk of
+    :func:`line_of_sight`) for every relaxed neighbour, in the kernel's neighbour order and float
+    operations. Returns ``(cells, length in cells, expansions)``."""
+    occ = grid.occupied
+    h, w = occ.shape
+    flat, mode = occ.ravel().view(np.uint8), S.LOS_MODES[los_mode]
+    g, parent, closed, heap = {start: 0.0}, {start: start}, set(), []
+
+    def hdist(n):
+        return math.sqrt((n[0] - goal[0]) ** 2 + (n[1] - goal[1]) ** 2)
+
+    _push(heap, hdist(start), 0.0, start)
+    expansions = 0
+    while heap:
+        cur = _pop(heap)
+        if cur in closed:
+            continue
+        closed.add(cur)
+        expansions += 1
+        if cur == goal:
+            chain = [goal]
+            while chain[-1] != start:
+                chain.append(parent[chain[-1]])
+            return np.array(chain[::-1]), g[goal], expansions
+        (r, c), pp = cur, parent[cur]
+        free = {d: 0 <= r + d[0] < h and 0 <= c + d[1] < w and not occ[r + d[0], c + d[1]]
+                for d in ((1, 0), (-1, 0), (0, 1), (0, -1))}
+        moves = [(d, 1.0) for d in ((1, 0), (-1, 0), (0, 1), (0, -1)) if free[d]]
+        moves += [((dr, dc), SQRT2) for dr, dc in ((1, 1), (1, -1), (-1, 1), (-1, -1))
+                  if free[(dr, 0)] and free[(0, dc)] and not occ[r + dr, c + dc]]
+        for (dr, dc), mc in moves:
+            nb = (r + dr, c + dc)
+            if nb in closed:
+                continue
+            if pp != cur and KL.los(flat, w, pp[0], pp[1], nb[0], nb[1], mode):
+                ng, par = g[pp] + math.sqrt((nb[0] - pp[0]) ** 2 + (nb[1] - pp[1]) ** 2), pp
+            else:
+                ng, par = g[cur] + mc, cur
+            if nb in g and ng + 1e-9 >= g[nb]:
+                continue
+            g[nb], parent[nb] = ng, par
+            _push(heap, ng + hdist(nb), ng, nb)
+    return np.empty((0, 2), np.int64), math.inf, expansions
+
+
+@pytest.mark.parametrize("los_mode", ["corner_safe", "bresenham"])
+def test_theta_star_equals_the_basic_transcription(los_mode):
+    """The compiled Theta* (line of sight skipped where neither path could improve the neighbour, the
+    clearance-map jumps) returns exactly basic Theta*'s path, length and expansion count."""
+    rng = np.random.default_rng(5)
+    found = 0
+    for trial in range(24):
+        h, w = (int(v) for v in rng.integers(8, 30, size=2))
+        occ = np.zeros((h, w), bool)
+        for _ in range(int(rng.integers(0, 8))):
+            r, c = rng.integers(0, h), rng.integers(0, w)
+            occ[r:r + rng.integers(1, 10), c:c + rng.integers(1, 10)] = True
+        occ |= rng.random((h, w)) < [0.0, 0.05, 0.2][trial % 3]
+        free = np.argwhere(~occ)
+        if len(free) < 2:
+            continue
+        grid = OccupancyGrid.from_array(occ)
+        for _ in range(2):
+            s, t = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2, replace=False))
+            cells, length, expansions = reference_theta_star(grid, s, t, los_mode)
+            res = theta_star(grid, s, t, los_mode=los_mode)
+            assert res.found == (len(cells) > 0) and res.expansions == expansions, (trial, s, t)
+            assert np.array_equal(res.cells, cells.reshape(-1, 2)) and res.length == length
+            found += res.found
+    assert found > 30
 
 
 @pytest.mark.parametrize(

@@ -30,7 +30,7 @@ FORBIDDEN = {
 
 
 def _modules():
-    files = [ROOT / "__init__.py", ROOT / "evaluate.py"]
+    files = sorted(ROOT.glob("*.py"))  # the front door, evaluate.py, teleop.py, zoo.py
     for layer in LAYERS:
         if (ROOT / layer).is_dir():
             files += sorted((ROOT / layer).rglob("*.py"))
@@ -159,7 +159,7 @@ SIZE_FOLDERS = ("planners", "envs", "agents", "evaluation", "scripts", "benchmar
 
 
 def _size_files():
-    files = [ROOT / "__init__.py", ROOT / "evaluate.py"]
+    files = sorted(ROOT.glob("*.py"))  # the front door, evaluate.py, teleop.py, zoo.py
     for folder in SIZE_FOLDERS:
         if (ROOT / folder).is_dir():
             files += sorted((ROOT / folder).rglob("*.py"))

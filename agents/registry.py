@@ -8,13 +8,17 @@ name               agent
 ``theta_star``      the same with ``method="theta_star"``
 ``apf``             :class:`~astarlab.agents.apf.APFAgent` (Khatib's potential field)
 ``random``          :class:`~astarlab.agents.base.RandomAgent`
-``ppo``, ``sac``    loaded from :mod:`astarlab.agents.rl` (imported lazily)
+``ppo``             :class:`~astarlab.agents.rl.PPOAgent`: the shipped PPO checkpoint, or ``path=``
+``sac``             :class:`~astarlab.agents.rl.SACAgent`: a SAC model, ``path=`` required
+``sb3``             :class:`~astarlab.agents.rl.AnySB3Agent`: any SB3 / sb3_contrib model,
+                    ``path=model.zip`` (algorithm read from the zip, or ``algo=td3``), its
+                    VecNormalize statistics when present
 =================  ==========================================================
 
-RL hook: :mod:`astarlab.agents.rl` provides either ``make_rl_agent(name, env, **params)`` or
-the classes ``PPOAgent`` / ``SACAgent`` (constructed as ``cls(env, **params)``). When the module
-is absent (or its dependencies are), ``make_agent("ppo", ...)`` raises an ``ImportError`` that
-says so.
+The RL agents live in :mod:`astarlab.agents.rl` (imported lazily; the ``rl`` extra). It provides
+either ``make_rl_agent(name, env, **params)`` or the classes named in ``_RL`` (constructed as
+``cls(env, **params)``). When the module is absent (or its dependencies are), ``make_agent("ppo",
+...)`` raises an ``ImportError`` that says so.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ _BUILTIN = {
     "apf": ("astarlab.agents.apf", "APFAgent", {}),
     "random": ("astarlab.agents.base", "RandomAgent", {}),
 }
-_RL = {"ppo": "PPOAgent", "sac": "SACAgent"}
+_RL = {"ppo": "PPOAgent", "sac": "SACAgent", "sb3": "AnySB3Agent"}
 
 AGENT_NAMES = (*_BUILTIN, *_RL)
 

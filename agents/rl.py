@@ -38,9 +38,19 @@ from ..planners.checks import check_choice, check_number
 from ..planners.geometry import wrap_angle
 from .base import Agent
 from .params import Flag, Kind, PathArg
+from .sb3_models import (
+    ALGO_NAMES,
+    CONTINUOUS_ALGOS,
+    VECNORMALIZE_NAME,
+    algo_class,
+    canonical_algo,
+    check_continuous,
+    detect_algo,
+    find_model,
+    vecnormalize_candidates,
+)
 
 CHECKPOINT_DIR = Path(__file__).resolve().parent / "checkpoints"
-VECNORMALIZE_NAME = "vecnormalize.pkl"
 POLICY_CONFIG_NAME = "policy_config.json"
 
 
@@ -54,19 +64,18 @@ def _import_sb3():
     return stable_baselines3
 
 
-def resolve_checkpoint(path: str | Path | None, default: Path, vecnormalize: str | Path | bool | None = None):
+def resolve_checkpoint(path: str | Path | None, default: Path, vecnormalize: str | Path | bool | None = None,
+                       required: bool = True):
     """Return ``(model_zip, vecnormalize_pkl or None)``, raising FileNotFoundError naming any missing file.
 
-    ``path`` is a model ``.zip`` or a directory holding ``model.zip`` (train.py's ``--out``); ``None`` means
-    ``default``. ``vecnormalize`` is a path, ``None`` (``vecnormalize.pkl`` next to the model, required) or
-    ``False`` (run without normalisation; only for models trained without it).
+    ``path`` is a model ``.zip`` or a folder holding one (train.py's ``--out`` with ``model.zip``, an RL Zoo
+    run folder with ``AStarLab-v0.zip``, or a folder with a single zip; see
+    :func:`~astarlab.agents.sb3_models.find_model`); ``None`` means ``default``. ``vecnormalize`` is a path,
+    ``None`` (look for ``vecnormalize.pkl`` next to the model, then in RL Zoo's ``<folder>/AStarLab-v0/``;
+    ``required``: an error if there is none, else run without) or ``False`` (run without normalisation;
+    only for models trained without it).
     """
-    model = Path(default if path is None else path).expanduser()
-    if model.is_dir():
-        candidate = model / "model.zip"
-        if not candidate.exists():
-            raise FileNotFoundError(f"no model.zip in checkpoint directory {model}")
-        model = candidate
+    model = find_model(Path(default if path is None else path).expanduser())
     if not model.exists():
         what = "default checkpoint" if path is None else "checkpoint"
         raise FileNotFoundError(
@@ -75,13 +84,20 @@ def resolve_checkpoint(path: str | Path | None, default: Path, vecnormalize: str
         )
     if vecnormalize is False:
         return model, None
-    vn = model.parent / VECNORMALIZE_NAME if vecnormalize in (None, True) else Path(vecnormalize).expanduser()
-    if not vn.exists():
+    if vecnormalize not in (None, True):
+        vn = Path(vecnormalize).expanduser()
+        if not vn.is_file():
+            raise FileNotFoundError(f"VecNormalize statistics not found: {vn} (the vecnormalize= path)")
+        return model, vn
+    candidates = vecnormalize_candidates(model)
+    found = next((c for c in candidates if c.is_file()), None)
+    if found is None and (required or vecnormalize is True):
         raise FileNotFoundError(
-            f"VecNormalize statistics not found: {vn} (train.py saves them next to the model; "
-            f"pass vecnormalize=<path>, or vecnormalize=False for a model trained without normalisation)"
+            f"VecNormalize statistics not found: {' nor '.join(map(str, candidates))} (train.py saves "
+            f"{VECNORMALIZE_NAME} next to the model; pass vecnormalize=<path>, or vecnormalize=False for a "
+            f"model trained without normalisation)"
         )
-    return model, vn
+    return model, found
 
 
 def load_policy_config(model_zip: str | Path) -> dict:
@@ -113,18 +129,23 @@ def _space_shapes(space) -> dict:
 class SB3Agent(Agent):
     """An SB3 policy behind the :class:`~astarlab.agents.base.Agent` interface.
 
-    Parameters (``PARAMS``): ``path`` (model ``.zip`` or training output directory; ``None`` = the default
-    checkpoint), ``vecnormalize`` (see :func:`resolve_checkpoint`), ``deterministic`` (default ``True``: the
-    policy mean, used by ``act``; ``predict`` takes its own ``deterministic`` argument, default ``True``).
+    Parameters (``PARAMS``): ``path`` (model ``.zip`` or a folder holding one, see
+    :func:`resolve_checkpoint`; ``None`` = the default checkpoint), ``vecnormalize`` (see
+    :func:`resolve_checkpoint`), ``deterministic`` (default ``True``: the policy mean, used by ``act``;
+    ``predict`` takes its own ``deterministic`` argument, default ``True``). ``algo`` (the class
+    attribute) fixes the algorithm (``"ppo"``, ``"sac"``); a zip saved by another one is rejected, naming
+    it. After construction ``self.algo`` is the algorithm loaded and ``self.model`` the SB3 model.
     A plain-observation policy plans nothing (``path`` stays ``None``, ``replans`` 0); a subgoal policy
     (see the module docstring) plans at reset with its :class:`SubgoalTracker` (``path`` = that global
     path, ``replans`` its re-plans after straying). ``planning_time`` accumulates the time spent planning,
-    normalising and in the network.
+    normalising and in the network. A recurrent policy (RecurrentPPO) keeps its LSTM state through an
+    episode (reset by ``reset``); its ``predict`` passes the caller's ``state`` / ``episode_start`` on.
     """
 
-    algo: ClassVar[str] = ""
+    algo: ClassVar[str | None] = None
     name: ClassVar[str] = ""
-    default_checkpoint: ClassVar[Path] = CHECKPOINT_DIR
+    default_checkpoint: ClassVar[Path | None] = CHECKPOINT_DIR
+    vecnormalize_required: ClassVar[bool] = True
     PARAMS: ClassVar[dict[str, Any]] = {"path": None, "vecnormalize": None, "deterministic": True}
     RULES: ClassVar[dict[str, Any]] = {
         "path": PathArg,
@@ -134,13 +155,22 @@ class SB3Agent(Agent):
 
     def __init__(self, env, **params):
         super().__init__(env, **params)
+        requested = self.requested_algo()
+        if requested is not None:
+            check_continuous(requested)
+        if self.default_checkpoint is None and self.params["path"] is None:
+            raise ValueError(f"agent {self.name!r} needs path=<model .zip, or a folder holding one>, e.g. "
+                             f"{self.name}:path=logs/td3/AStarLab-v0_1/AStarLab-v0.zip")
         self.checkpoint, self.vecnormalize_path = resolve_checkpoint(
-            self.params["path"], self.default_checkpoint, self.params["vecnormalize"]
+            self.params["path"], self.default_checkpoint, self.params["vecnormalize"],
+            required=self.vecnormalize_required,
         )
-        sb3 = _import_sb3()
-        algo_cls = {"ppo": sb3.PPO, "sac": sb3.SAC}[self.algo]
+        _import_sb3()
+        self.algo = self._model_algo(requested)
+        check_continuous(self.algo)
+        self.recurrent = self.algo == "recurrent_ppo"
         self.deterministic = bool(self.params["deterministic"])
-        self.model = algo_cls.load(self.checkpoint, device="cpu")
+        self.model = self._load(algo_class(self.algo))
         self.normalizer = None
         if self.vecnormalize_path is not None:
             with self.vecnormalize_path.open("rb") as f:
@@ -149,6 +179,40 @@ class SB3Agent(Agent):
         self.policy_config = load_policy_config(self.checkpoint)
         sg = self.policy_config.get("subgoal")
         self.tracker = SubgoalTracker(**sg) if sg is not None else None
+        self._lstm_state, self._episode_start = None, True
+        self._check_spaces()
+
+    def requested_algo(self) -> str | None:
+        """The algorithm asked for (the class's; ``None``: read it from the zip)."""
+        return self.algo
+
+    def _model_algo(self, requested: str | None) -> str:
+        detected = detect_algo(self.checkpoint)
+        if requested is None:
+            if detected is None:
+                raise ValueError(
+                    f"cannot tell which algorithm saved {self.checkpoint} (its policy class is not one of "
+                    f"stable_baselines3's or sb3_contrib's, or PPO/A2C/TRPO cannot be told apart): pass "
+                    f"algo=<one of {list(CONTINUOUS_ALGOS)}>, e.g. sb3:path={self.checkpoint},algo=td3"
+                )
+            return detected
+        if detected not in (None, requested) and {detected, requested} != {"td3", "ddpg"}:
+            raise ValueError(
+                f"{self.checkpoint} holds a {detected.upper()} model, not {requested.upper()}: load it with "
+                f"sb3:path={self.checkpoint} (the algorithm is read from the zip) or algo={detected}"
+            )
+        return requested
+
+    def _load(self, algo_cls):
+        try:
+            return algo_cls.load(self.checkpoint, device="cpu")
+        except (TypeError, KeyError, AttributeError, RuntimeError) as exc:
+            raise ValueError(
+                f"cannot load {self.checkpoint} as {algo_cls.__name__} ({type(exc).__name__}: {exc}); was it "
+                f"saved by another algorithm? (sb3:path=... reads the algorithm from the zip)"
+            ) from exc
+
+    def _check_spaces(self) -> None:
         env_space = self.unwrapped.observation_space
         if self.tracker is not None:
             env_space = subgoal_observation_space(env_space)
@@ -159,9 +223,14 @@ class SB3Agent(Agent):
                 f"{self.name} checkpoint {self.checkpoint} expects observations {model_shapes} "
                 f"but the env gives {env_shapes} (was it trained with different lidar_beams?)"
             )
+        act, env_act = self.model.action_space, self.unwrapped.action_space
+        if not isinstance(act, spaces.Box) or act.shape != env_act.shape:
+            raise ValueError(f"{self.name} checkpoint {self.checkpoint} acts in {act}, but the env's action "
+                             f"space is {env_act}")
 
     # ------------------------------------------------------------- subgoal
     def _reset(self, obs, info) -> None:
+        self._lstm_state, self._episode_start = None, True
         if self.tracker is not None:
             u = self.unwrapped
             t0 = time.perf_counter()
@@ -186,22 +255,35 @@ class SB3Agent(Agent):
             sg = np.tile(sg, (lidar.shape[0], 1))
         return {**obs, "subgoal": sg}
 
-    def _policy(self, obs, deterministic: bool) -> np.ndarray:
+    def _policy(self, obs, deterministic: bool, state=None, episode_start=None):
+        """``(action, state)`` of the network on ``obs`` (normalised here); ``state`` is a recurrent
+        policy's LSTM state (others return ``state`` unchanged)."""
         t0 = time.perf_counter()
         nobs = self.normalizer.normalize_obs(obs) if self.normalizer is not None else obs
-        action, _ = self.model.predict(nobs, deterministic=deterministic)
+        if self.recurrent:
+            action, state = self.model.predict(nobs, state=state, episode_start=episode_start,
+                                               deterministic=deterministic)
+        else:
+            action, _ = self.model.predict(nobs, deterministic=deterministic)
         self.planning_time += time.perf_counter() - t0
-        return np.asarray(action, dtype=np.float32)
+        return np.asarray(action, dtype=np.float32), state
 
     def _act(self, obs, info) -> np.ndarray:
-        return self._policy(self.augment(obs, info), self.deterministic)
+        obs = self.augment(obs, info)
+        if not self.recurrent:
+            return self._policy(obs, self.deterministic)[0]
+        start = np.array([self._episode_start])
+        action, self._lstm_state = self._policy(obs, self.deterministic, self._lstm_state, start)
+        self._episode_start = False
+        return action
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
         """SB3-style ``(action, state)``: one observation, or a batch along a leading axis (any size, like
-        ``model.predict``; the policy is memoryless, so ``state``/``episode_start`` pass through). A
-        subgoal policy takes the pose from ``env.unwrapped.last_info`` (resetting its tracker on
-        ``episode_start``, on the first call and when the env's step counter went back to 0) unless
-        ``obs`` already holds ``"subgoal"`` (an env wrapped in :class:`SubgoalObservation`)."""
+        ``model.predict``; a memoryless policy passes ``state``/``episode_start`` through, a recurrent one
+        uses them as ``model.predict`` does and returns its new LSTM state). A subgoal policy takes the
+        pose from ``env.unwrapped.last_info`` (resetting its tracker on ``episode_start``, on the first
+        call and when the env's step counter went back to 0) unless ``obs`` already holds ``"subgoal"``
+        (an env wrapped in :class:`SubgoalObservation`)."""
         if self.tracker is not None and "subgoal" not in obs:
             info = self.unwrapped.last_info
             start = episode_start is not None and bool(np.any(episode_start))
@@ -212,7 +294,34 @@ class SB3Agent(Agent):
                 self.reset(single, info)
             self._last_step = step
             obs = self.augment(obs, info)
-        return self._policy(obs, deterministic), state
+        if self.recurrent:
+            return self._policy(obs, deterministic, state, episode_start)
+        return self._policy(obs, deterministic)[0], state
+
+
+class AnySB3Agent(SB3Agent):
+    """Any Stable-Baselines3 (or sb3_contrib) model: ``make_agent("sb3", env, path="model.zip")``.
+
+    The algorithm is read from the zip (:func:`~astarlab.agents.sb3_models.detect_algo`); ``algo=`` names
+    it when the zip does not say (one of :data:`~astarlab.agents.sb3_models.ALGO_NAMES`; the discrete-action
+    DQN, QR-DQN and MaskablePPO are rejected: AStarLab's action is continuous). ``path`` is required.
+    The VecNormalize statistics are used when found (next to the zip, or RL Zoo's
+    ``<run>/AStarLab-v0/vecnormalize.pkl``; ``vecnormalize=<path>`` names them, ``vecnormalize=True``
+    requires them, ``False`` ignores them); a model without any runs on raw observations.
+    """
+
+    name: ClassVar[str] = "sb3"
+    default_checkpoint: ClassVar[Path | None] = None
+    vecnormalize_required: ClassVar[bool] = False
+    PARAMS: ClassVar[dict[str, Any]] = {**SB3Agent.PARAMS, "algo": None}
+    RULES: ClassVar[dict[str, Any]] = {
+        **SB3Agent.RULES,
+        "algo": Kind((str,), f"an algorithm name (one of {list(ALGO_NAMES)})", optional=True),
+    }
+
+    def requested_algo(self) -> str | None:
+        algo = self.params["algo"]
+        return None if algo is None else canonical_algo(algo)
 
 
 class PPOAgent(SB3Agent):
@@ -419,6 +528,7 @@ class SubgoalObservation(gym.ObservationWrapper):
 
 
 __all__ = [
+    "AnySB3Agent",
     "PPOAgent",
     "SACAgent",
     "SB3Agent",

@@ -392,7 +392,7 @@ def test_valid_variants_of_the_bad_cases_still_load(tmp_path):
 
 def test_every_agent_parameter_has_a_rule_and_the_defaults_pass():
     for name in AGENT_NAMES:
-        if name in ("ppo", "sac"):  # need a checkpoint; their rules are checked below
+        if name in ("ppo", "sac", "sb3"):  # need a checkpoint; their rules are checked below
             continue
         cls = type(make_agent(name, _stub_env()))
         assert set(agent_params(name)) <= set(cls.RULES) == set(cls.PARAMS), name

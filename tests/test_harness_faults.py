@@ -79,6 +79,7 @@ def _strip(rows):
 
 
 # ------------------------------------------------------------------------------------- killed worker
+@pytest.mark.slow  # three worker start-ups (two after a SIGKILL): ~1 min on a loaded machine
 def test_a_killed_worker_costs_only_its_own_episode_and_a_flaky_one_is_retried(tmp_path, faults):
     seed = 3
     s1, s2 = ev.episode_seed(seed, 1), ev.episode_seed(seed, 2)

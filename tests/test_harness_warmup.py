@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,6 +27,7 @@ def _planning_times(out: Path, cache: Path) -> list[float]:
         return [float(r["planning_time_s"]) for r in csv.DictReader(f)]
 
 
+@pytest.mark.slow  # compiles every kernel the agent and env use on an empty cache: ~1-2 min
 def test_cold_and_warm_cache_runs_report_the_same_planning_times(tmp_path):
     cache = tmp_path / "numba_cache"
     cache.mkdir()

@@ -9,6 +9,9 @@ scipy) on first use.
 * :func:`make_scenario`, :class:`Scenario`, :class:`HumanSpec`, :data:`SCENARIOS`,
   :data:`TABLE2_PAIRS` -- scenario generators (:mod:`astarlab.envs.scenarios`).
 * :class:`World` -- the pymunk world (:mod:`astarlab.envs.world`).
+* :func:`flatten_observation`, :func:`unflatten_observation`, :func:`observation_slices`,
+  :data:`FLAT_ORDER`, :data:`OBSERVATION_MODES` -- the ``observation="dict"`` and ``"flat"``
+  layouts and the map between them (:mod:`astarlab.envs.observation`).
 """
 
 from __future__ import annotations
@@ -25,6 +28,11 @@ _EXPORTS = {
     "SCENARIOS": "scenarios",
     "TABLE2_PAIRS": "scenarios",
     "World": "world",
+    "FLAT_ORDER": "observation",
+    "OBSERVATION_MODES": "observation",
+    "flatten_observation": "observation",
+    "unflatten_observation": "observation",
+    "observation_slices": "observation",
 }
 
 __all__ = sorted(_EXPORTS)

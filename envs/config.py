@@ -17,6 +17,7 @@ import numpy as np
 
 from . import scenarios as _sc
 from .maps import ros_map
+from .observation import OBSERVATION_MODES
 
 __all__ = [
     "RENDER_MODES",
@@ -32,7 +33,7 @@ __all__ = [
 #: ``AStarLabEnv.metadata["render_modes"]`` (the same list object).
 RENDER_MODES = ["human", "rgb_array"]
 #: Keys that shape the observation / action spaces: fixed at construction.
-SPACE_KEYS = ("lidar_beams", "v_max", "w_max", "render_mode", "render_size")
+SPACE_KEYS = ("observation", "lidar_beams", "v_max", "w_max", "render_mode", "render_size")
 #: ``reset(options=...)`` keys that are not config keys.
 RESET_ONLY_KEYS = ("start", "goal", "humans")
 
@@ -62,6 +63,7 @@ def default_config() -> dict:
         "lidar_range": 8.0,
         "lidar_min_range": 0.12,
         "lidar_noise": 0.0,  # Gaussian range noise std, m
+        "observation": "dict",  # "dict" | "flat" (one Box: goal, lidar, velocity; see envs.observation)
         # robot and physics
         "robot_radius": 0.2,
         "v_max": 0.5,
@@ -125,6 +127,11 @@ _NUMBER_RULES = {
     "reward_intrusion": {},
 }
 
+#: the config keys that take one of a fixed set of strings, and those strings
+_CHOICE_RULES = {
+    "observation": OBSERVATION_MODES,
+}
+
 
 def validate_config(cfg: dict) -> None:
     """Raise ``ValueError`` naming the first bad config value."""
@@ -133,6 +140,9 @@ def validate_config(cfg: dict) -> None:
 
     for key, bounds in _NUMBER_RULES.items():
         check_number(f"config {key!r}", cfg[key], **bounds)
+    for key, choices in _CHOICE_RULES.items():
+        if not isinstance(cfg[key], str) or cfg[key] not in choices:
+            raise ValueError(f"config {key!r} must be one of {list(choices)}, got {cfg[key]!r}")
     if cfg["lidar_min_range"] >= cfg["lidar_range"]:
         raise ValueError(
             f"config 'lidar_min_range' ({cfg['lidar_min_range']}) must be below "
@@ -245,8 +255,10 @@ def episode_config(base: dict, options: dict | None) -> tuple[dict, dict]:
             raise ValueError(f"unknown reset option(s) {unknown}; valid keys: {valid}")
         fixed = sorted(k for k in options if k in SPACE_KEYS and options[k] != cfg[k])
         if fixed:
+            given = ", ".join(f"{k}={options[k]!r} (made with {cfg[k]!r})" for k in fixed)
             raise ValueError(
-                f"reset option(s) {fixed} define the spaces or the renderer; set them at make time"
+                f"reset option(s) {fixed} define the observation/action spaces or the renderer, fixed "
+                f"at make time: got {given}; make a new env with them instead"
             )
         for k, v in options.items():
             if k in RESET_ONLY_KEYS:

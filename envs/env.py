@@ -12,12 +12,12 @@ from gymnasium import spaces
 from ..planners.geometry import wrap_angle
 from . import scenarios as _sc
 from .config import RENDER_MODES, default_config, episode_config, make_config
+from .observation import GOAL_DISTANCE_CAP, dict_observation_space, flat_observation_space
 from .reward import GeodesicPotential, Reward, geodesic_field, min_gap
 
 __all__ = ["AStarLabEnv", "EpisodeEnded", "OUTCOMES", "default_config"]
 
 OUTCOMES = ("running", "success", "collision_obstacle", "collision_human", "timeout")
-GOAL_DISTANCE_CAP = 30.0
 
 
 class EpisodeEnded(gym.error.ResetNeeded, RuntimeError):
@@ -110,7 +110,7 @@ class AStarLabEnv(gym.Env):
 
     ## Observation Space
 
-    ``Dict`` of float32 boxes:
+    ``observation="dict"`` (the default): a ``Dict`` of float32 boxes:
 
     * ``"lidar"``, shape ``(lidar_beams,)``, bounds [0, 1]: ranges / ``lidar_range``
       (no return = 1.0; the ratio is taken in float64 and clipped to [0, 1] before the
@@ -124,6 +124,17 @@ class AStarLabEnv(gym.Env):
     (counter-clockwise; ``env.unwrapped.lidar_angles``). Readings are clipped to
     ``[lidar_min_range, lidar_range]``; ``lidar_noise`` adds Gaussian noise (std, m)
     before clipping, drawn from the env's seeded generator.
+
+    ``observation="flat"``: one float32 ``Box`` of ``lidar_beams + 4`` values, the same
+    parts concatenated in the fixed order ``goal`` (distance, bearing), ``lidar`` (beam 0
+    first), ``velocity`` (v, w) -- :data:`astarlab.envs.FLAT_ORDER`, the Dict's own key
+    order, so it equals ``gymnasium.spaces.flatten`` of the dict observation -- with the
+    parts' bounds concatenated the same way (for ``NormalizeObservation``, ``MlpPolicy`` and
+    libraries without Dict support). ``env.unwrapped.dict_observation_space`` is the Dict in
+    either mode; :func:`astarlab.envs.flatten_observation` /
+    :func:`~astarlab.envs.unflatten_observation` convert between the two (a dict-trained
+    policy on a flat env, or back). ``observation`` defines the space, so it is fixed at make
+    time: a different value in ``reset(options=...)`` raises ``ValueError``.
 
     ## Rewards
 
@@ -159,8 +170,8 @@ class AStarLabEnv(gym.Env):
     ``"start"`` ``(x, y, theta)``, ``"goal"`` ``(x, y)``, ``"humans"`` (a list of
     :class:`~astarlab.envs.scenarios.HumanSpec` or dicts of its fields, waypoints inside
     the map; ``[]`` for none), ``"scenario"`` and
-    any config key except the space-defining ones (``lidar_beams``, ``v_max``,
-    ``w_max``, ``render_mode``, ``render_size``), for that episode only. A start or goal
+    any config key except the space-defining ones (``observation``, ``lidar_beams``,
+    ``v_max``, ``w_max``, ``render_mode``, ``render_size``), for that episode only. A start or goal
     in a wall, or an unreachable goal, raises ``ValueError``.
 
     ## Episode End
@@ -197,7 +208,8 @@ class AStarLabEnv(gym.Env):
     ``scenario``, ``num_humans``, ``human_speed``, ``human_radius``, ``human_behaviour``,
     ``humans_react_to_robot``, ``human_min_start_distance``, ``crossing_variant``,
     ``social_force``, ``safety_margin``, ``min_goal_distance``, ``lidar_beams``,
-    ``lidar_range``, ``lidar_min_range``, ``lidar_noise``, ``robot_radius``, ``v_max``,
+    ``lidar_range``, ``lidar_min_range``, ``lidar_noise``, ``observation`` (``"dict"`` or
+    ``"flat"``), ``robot_radius``, ``v_max``,
     ``w_max``, ``a_max``, ``alpha_max``, ``dt``, ``substeps``, ``max_episode_seconds``,
     ``goal_tolerance``, the ``reward_*`` weights, ``intrusion_distance``,
     ``distance_field_cell``, ``render_mode`` (``None``, ``"rgb_array"``, ``"human"``) and
@@ -219,6 +231,8 @@ class AStarLabEnv(gym.Env):
       ``min_goal_distance``; a ROS map's cache is keyed on the YAML and its image; bad
       ``social_force`` values fail at make time, bad ``humans`` reset options (missing
       fields, non-bool ``loop``, waypoints outside the map) with errors naming them.
+    * v0 (issue 14, same id; same dynamics, the default observation unchanged): config key
+      ``observation="flat"``, one Box of goal, lidar, velocity (:data:`~astarlab.envs.FLAT_ORDER`).
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 10}
@@ -236,20 +250,11 @@ class AStarLabEnv(gym.Env):
         vm, wm = float(base["v_max"]), float(base["w_max"])
         self._v_max, self._w_max = vm, wm
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.observation_space = spaces.Dict(
-            {
-                "lidar": spaces.Box(0.0, 1.0, shape=(beams,), dtype=np.float32),
-                "goal": spaces.Box(
-                    np.array([0.0, -math.pi], dtype=np.float32),
-                    np.array([GOAL_DISTANCE_CAP, math.pi], dtype=np.float32),
-                    dtype=np.float32,
-                ),
-                "velocity": spaces.Box(
-                    np.array([-vm, -wm], dtype=np.float32),
-                    np.array([vm, wm], dtype=np.float32),
-                    dtype=np.float32,
-                ),
-            }
+        #: the ``observation="dict"`` space, also in a flat env (for ``gymnasium.spaces.unflatten``)
+        self.dict_observation_space = dict_observation_space(beams, vm, wm)
+        self._flat = base["observation"] == "flat"
+        self.observation_space = (
+            flat_observation_space(self.dict_observation_space) if self._flat else self.dict_observation_space
         )
         self.world = None
         self._world_key = None
@@ -359,7 +364,7 @@ class AStarLabEnv(gym.Env):
             self.render()
         return obs, info
 
-    def _observe(self) -> dict:
+    def _observe(self) -> dict | np.ndarray:
         world = self.world
         r = world.lidar(self.lidar_angles, self._range_min, self._range)
         if self._noise > 0.0:
@@ -381,13 +386,11 @@ class AStarLabEnv(gym.Env):
         v = vm if v > vm else (-vm if v < -vm else v)
         w = wm if w > wm else (-wm if w < -wm else w)
         self._goal_dist = dist
-        return {
-            "lidar": lidar,
-            "goal": np.array(
-                (dist if dist < GOAL_DISTANCE_CAP else GOAL_DISTANCE_CAP, bearing), dtype=np.float32
-            ),
-            "velocity": np.array((v, w), dtype=np.float32),
-        }
+        goal = np.array((dist if dist < GOAL_DISTANCE_CAP else GOAL_DISTANCE_CAP, bearing), dtype=np.float32)
+        velocity = np.array((v, w), dtype=np.float32)
+        if self._flat:  # observation.FLAT_ORDER
+            return np.concatenate((goal, lidar, velocity))
+        return {"lidar": lidar, "goal": goal, "velocity": velocity}
 
     def _make_info(self, outcome: str, success: bool, terms: dict | None) -> dict:
         world = self.world

@@ -1,7 +1,9 @@
 """AStarLab-v0 never leaves its spaces or its walls (issue 13).
 
 * every observation (reset and step) lies in ``observation_space`` over seeded random
-  valid configs and random / extreme / out-of-range actions (``Space.contains``);
+  valid configs and random / extreme / out-of-range actions (``Space.contains``), in both
+  layouts: an ``observation="flat"`` twin's vector lies in its Box and is the dict
+  observation's goal, lidar and velocity concatenated;
 * the lidar is the float64 ratio of pymunk's own ``segment_query_first`` ranges, clipped
   to [0, 1] (the reference), so a no-return beam reads exactly 1.0;
 * configs that could tunnel are rejected naming the bound; at the most extreme accepted
@@ -68,26 +70,41 @@ def _actions(rng, n: int) -> np.ndarray:
     return out.astype(np.float32)
 
 
+def _check_flat(flat_env, flat, obs, where) -> None:
+    """The flat observation lies in its Box and is the dict one's goal, lidar, velocity, concatenated."""
+    assert flat_env.observation_space.contains(flat), (where, flat)
+    np.testing.assert_array_equal(flat, np.concatenate([obs["goal"], obs["lidar"], obs["velocity"]]))
+
+
 def test_observations_inside_spaces_over_random_configs():
+    """Both layouts: a dict env and an ``observation="flat"`` twin, same config, seed and actions."""
     rng = np.random.default_rng(13)
     checked = 0
     for k in range(24):
         cfg = _random_config(rng)
         env = AStarLabEnv(**cfg)
+        flat_env = AStarLabEnv(**cfg, observation="flat")
         space = env.observation_space
+        assert isinstance(flat_env.observation_space, gym.spaces.Box)
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=CROWD)
             obs, info = env.reset(seed=k)
+            _check_flat(flat_env, flat_env.reset(seed=k)[0], obs, cfg)
             assert space.contains(obs), (cfg, obs)
             for a in _actions(rng, 40):
                 obs, _, term, trunc, info = env.step(a)
+                flat, _, f_term, f_trunc, _ = flat_env.step(a)
                 checked += 1
                 assert space.contains(obs), (cfg, a, obs)
+                _check_flat(flat_env, flat, obs, (cfg, a))
+                assert (f_term, f_trunc) == (term, trunc)
                 assert info["num_humans"] == len(env.human_positions())
                 if term or trunc:
                     obs, info = env.reset()
                     assert space.contains(obs), (cfg, obs)
+                    _check_flat(flat_env, flat_env.reset()[0], obs, cfg)
         env.close()
+        flat_env.close()
     assert checked == 24 * 40
 
 

@@ -13,7 +13,7 @@ import numpy as np
 from astarlab.agents.registry import agent_defaults
 from astarlab.envs.scenarios import STANDING_ROUTES, TABLE2_PAIRS, standing_person
 
-from .common import EvaluationError, OutputError, nan_float
+from .common import EvaluationError, Interrupted, OutputError, nan_float
 from .episodes import env_human_radius, env_robot_radius, episode_seed, make_env, parse_agent, scenario_config
 from .output import Staging
 from .paper import (
@@ -392,6 +392,23 @@ def _paper_figures(out: Path, results, t1info, grid, cross_grid, plan: dict) -> 
                "Dynamic person: APF vs improved A* meeting a walking person", people=True)  # fmt: skip
 
 
+def _paper_execute(out: Path, tasks: list[Task], workers: int, progress: bool, timeout) -> list:
+    """The suite's runs; on an interrupt the finished ones are written (``episodes.csv``/``.json`` and a
+    ``TABLES.md`` that says the run is partial and holds no tables) before it propagates."""
+    finished: dict[int, dict] = {}
+    try:
+        return execute(tasks, workers, progress, desc="paper", timeout=timeout,
+                       on_result=lambda t, row, traj: finished.__setitem__(t.order, row))  # fmt: skip
+    except (KeyboardInterrupt, Interrupted) as exc:
+        rows = [finished[k] for k in sorted(finished)]
+        name = exc.name if isinstance(exc, Interrupted) else "SIGINT"
+        md = (f"# Paper suite: partial\n\nstatus: partial: {len(rows)} of {len(tasks)} runs (interrupted by "
+              f"{name}); the tables need every run, rerun the suite.\n")  # fmt: skip
+        _paper_write(out, md + errors_markdown(rows), rows, lambda d: None)
+        exc.table = Table([], title="partial", episodes=rows, out=out)
+        raise
+
+
 def _paper_write(out: Path, md: str, rows, figures) -> None:
     """``episodes.csv``/``.json``, the figures (``figures(folder)``) and ``TABLES.md``, all or none."""
     stage = Staging(out)
@@ -437,7 +454,7 @@ def suite_paper(
     ratios = paper_optimum_ratios(grid, rr)
     tasks = _paper_tasks(seed, plan["pairs"], plan["routes"], plan["variants"], plan["margins"],
                          plan["default_margin"], person_reacts)  # fmt: skip
-    results = execute(tasks, int(workers), progress, desc="paper", timeout=episode_timeout)
+    results = _paper_execute(out, tasks, int(workers), progress, episode_timeout)
     parts = _paper_tables(results, plan, grid, rr, hr)
     rows = [r for r, _ in results]
     wall = time.perf_counter() - t_start

@@ -304,3 +304,28 @@ def test_a_signal_stops_the_run_quickly_and_keeps_every_finished_episode(tmp_pat
     summary = (out / "summary.md").read_text()
     assert f"status: partial: {n} of 200 episodes (interrupted by {sig.name})" in summary
     assert "--resume continues" in err
+
+
+def test_the_paper_suite_interrupted_writes_its_finished_runs_marked_partial(tmp_path):
+    out = tmp_path / "paper"
+    cmd = [sys.executable, str(ROOT / "evaluate.py"), "--suite", "paper", "--out", str(out), "--no-progress",
+           "--workers", "1"]  # fmt: skip  # the full suite: ~2 min of runs, interrupted after 20 s
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "MPLBACKEND": "Agg"})  # fmt: skip
+    try:
+        time.sleep(20)  # some runs finished, or none: either way what finished is written
+        assert proc.poll() is None, proc.communicate()
+        t_signal = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        elapsed = time.monotonic() - t_signal
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert elapsed < 5.0, elapsed
+    rows = _csv(out / "episodes.csv")
+    text = (out / "TABLES.md").read_text()
+    assert f"status: partial: {len(rows)} of " in text and "interrupted by SIGINT" in text
+    assert f"{len(rows)} finished episode(s) written" in err

@@ -4,7 +4,8 @@ Usage::
 
     python -m astarlab.agents.train --algo ppo --timesteps 1500000 --n-envs 2 --seed 0 \\
         --scenario lab --humans 5 --out runs/ppo_lab [--tensorboard] [--eval-freq 50000] \\
-        [--eval-episodes 20] [--subgoal | --no-subgoal] [--lookahead 0.5] [--subgoal-margin 0.1]
+        [--eval-episodes 20] [--subgoal | --no-subgoal] [--lookahead 0.5] [--subgoal-margin 0.1] \\
+        [--observation dict|flat]
 
 What it does:
 
@@ -21,6 +22,12 @@ What it does:
 * wraps them in :class:`~stable_baselines3.common.vec_env.VecNormalize` (observations normalised, training
   rewards scaled); the statistics are saved next to the model as ``vecnormalize.pkl``, needed to run it;
 * trains a ``MultiInputPolicy`` (one MLP per head, ``--net-arch``, default 128-128) with a tqdm progress bar;
+  ``--observation flat`` (or ``--config observation=flat``) trains an ``MlpPolicy`` on the env's flat
+  observation instead (one Box: goal, lidar, velocity; see :mod:`astarlab.envs.observation`), for a
+  model any flat-observation tool can run; it has no sub-goal (the sub-goal is an extra key of the dict
+  observation) and no behaviour cloning (the teachers read the dict observation), and its config
+  (``train_config`` in ``TRAINING.txt``) records ``observation: flat``; ``--eval-only`` of a flat model
+  evaluates it on the flat observation;
 * every ``--eval-freq`` timesteps runs ``--eval-episodes`` deterministic episodes on the fixed seeds
   ``EVAL_SEED_BASE + k`` and appends ``timesteps, mean_reward, success_rate`` (``info["is_success"]``) to
   ``evaluations.csv``; saves periodic checkpoints under ``checkpoints/``; writes tensorboard logs to
@@ -146,8 +153,14 @@ def _add_run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--subgoal",
         action=argparse.BooleanOptionalAction,
-        default=True,
-        help="add obs['subgoal'] (carrot on an improved-A* path on the static map; default on)",
+        default=None,
+        help="add obs['subgoal'] (carrot on an improved-A* path on the static map; on unless flat)",
+    )
+    p.add_argument(
+        "--observation",
+        choices=("dict", "flat"),
+        default=None,
+        help="env observation layout; flat = one Box and an MlpPolicy, no subgoal (default: dict)",
     )
     p.add_argument("--lookahead", type=float, default=0.5, help="subgoal lookahead along the path (m)")
     p.add_argument(
@@ -230,12 +243,33 @@ def check_args(args: argparse.Namespace) -> None:
         )
     if not 0.0 <= args.dagger_beta <= 1.0:
         raise SystemExit(f"--dagger-beta must be in [0, 1], got {args.dagger_beta}")
+    check_observation_args(args)
+
+
+def check_observation_args(args: argparse.Namespace) -> None:
+    """Resolve ``args.observation`` (``--observation``, else ``--config observation=``, else ``"dict"``)
+    and ``args.subgoal`` (default: on for dict, off for flat); refuse what a flat observation cannot do."""
+    given = parse_config_items(args.config).get("observation")
+    if args.observation is not None and given is not None and given != args.observation:
+        raise SystemExit(f"--observation {args.observation} contradicts --config observation={given}")
+    args.observation = args.observation or given or "dict"
+    if args.subgoal is None:
+        args.subgoal = args.observation == "dict"
+    if args.observation == "flat":
+        if args.subgoal:
+            raise SystemExit(
+                "--observation flat has no --subgoal (the sub-goal is an extra key of the dict observation)"
+            )
+        if args.bc_steps > 0:
+            raise SystemExit("--observation flat cannot use --bc-steps (teachers read the dict observation)")
 
 
 def env_configs(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
     """(training config, evaluation config): ``--scenario``/``--humans`` then ``--config``; evaluation
     adds ``--eval-scenario``/``--eval-humans`` then ``--eval-config``."""
     train_config: dict[str, Any] = {"scenario": args.scenario, "num_humans": args.humans}
+    if getattr(args, "observation", None) == "flat":
+        train_config["observation"] = "flat"
     train_config.update(parse_config_items(args.config))
     eval_config = dict(train_config)
     if args.eval_scenario is not None:
@@ -243,6 +277,8 @@ def env_configs(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any
     if args.eval_humans is not None:
         eval_config["num_humans"] = args.eval_humans
     eval_config.update(parse_config_items(args.eval_config))
+    if eval_config.get("observation", "dict") != train_config.get("observation", "dict"):
+        raise SystemExit("--eval-config observation must be the training one (the policy's input)")
     return train_config, eval_config
 
 
@@ -310,10 +346,15 @@ def _eval_only(args, algo_cls, eval_config, out: Path, command: str) -> int:
     """``--eval-only DIR``: the held-out success rate of the model saved in DIR, printed as JSON."""
     import pickle
 
+    from gymnasium import spaces
+
     from .rl import load_policy_config
 
     model_path, vn_path = model_files(args.eval_only)
     model = algo_cls.load(model_path, device="cpu")
+    eval_config.pop("observation", None)
+    if isinstance(model.observation_space, spaces.Box):  # a flat-observation model
+        eval_config["observation"] = "flat"
     with vn_path.open("rb") as f:
         normalizer = pickle.load(f)
     normalizer.training = False
@@ -404,9 +445,10 @@ def _make_model(args, algo_cls, venv_n, tb_dir):
     )
     if args.init_from:
         return algo_cls.load(model_files(args.init_from)[0], env=venv_n, device="cpu", tensorboard_log=tb_dir)
+    policy = "MlpPolicy" if args.observation == "flat" else "MultiInputPolicy"
     if args.algo == "ppo":
         return PPO(
-            "MultiInputPolicy",
+            policy,
             venv_n,
             n_steps=args.n_steps,
             batch_size=args.batch_size,
@@ -416,7 +458,7 @@ def _make_model(args, algo_cls, venv_n, tb_dir):
             **common,
         )
     return SAC(
-        "MultiInputPolicy",
+        policy,
         venv_n,
         buffer_size=args.buffer_size,
         batch_size=args.batch_size,

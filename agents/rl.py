@@ -1,4 +1,14 @@
-"""RL agents: Stable-Baselines3 PPO / SAC policies trained by :mod:`astarlab.agents.train`.
+"""RL agents: Stable-Baselines3 policies -- ``ppo`` / ``sac`` trained by :mod:`astarlab.agents.train`, and
+``sb3``, any SB3 or sb3_contrib model.
+
+``make_agent("sb3", env, path="model.zip")`` (``evaluate.py --agents sb3:path=model.zip``) loads a model saved
+by any algorithm: :class:`AnySB3Agent` reads which one from the zip
+(:func:`~astarlab.agents.sb3_models.detect_algo`), or takes ``algo=td3`` (any of
+:data:`~astarlab.agents.sb3_models.ALGO_NAMES`; the discrete-action DQN, QR-DQN and MaskablePPO are rejected
+since AStarLab's action is continuous; RecurrentPPO keeps its LSTM state through an episode). Its
+VecNormalize statistics are used when found next to the zip or in RL Zoo's ``<run>/AStarLab-v0/``. ``ppo`` and
+``sac`` are the same agent with the algorithm fixed (a zip saved by another algorithm is rejected, naming it)
+and the statistics required.
 
 A saved policy is two files written by ``train.py``: the SB3 model (``model.zip``; the shipped one is
 ``checkpoints/ppo_lab.zip``) and the :class:`~stable_baselines3.common.vec_env.VecNormalize` observation
@@ -17,7 +27,8 @@ and ``info["pose"]`` (the harness hands them the plain env's observation). Which
 is recorded next to it in ``policy_config.json`` (``{"subgoal": null}`` or ``{"subgoal": {tracker
 kwargs}}``; a model without the file is a plain-observation policy).
 
-Requires the ``rl`` extra (``pip install astarlab[rl]``: torch + stable-baselines3).
+Requires the ``rl`` extra (``pip install astarlab[rl]``: torch + stable-baselines3); sb3_contrib's algorithms
+need ``pip install sb3-contrib``.
 """
 
 from __future__ import annotations
@@ -161,13 +172,13 @@ class SB3Agent(Agent):
         if self.default_checkpoint is None and self.params["path"] is None:
             raise ValueError(f"agent {self.name!r} needs path=<model .zip, or a folder holding one>, e.g. "
                              f"{self.name}:path=logs/td3/AStarLab-v0_1/AStarLab-v0.zip")
-        self.checkpoint, self.vecnormalize_path = resolve_checkpoint(
-            self.params["path"], self.default_checkpoint, self.params["vecnormalize"],
-            required=self.vecnormalize_required,
+        self.checkpoint = resolve_checkpoint(self.params["path"], self.default_checkpoint, False)[0]
+        self.algo = self._model_algo(requested)  # before the statistics: a wrong zip is named first
+        check_continuous(self.algo)
+        _, self.vecnormalize_path = resolve_checkpoint(
+            self.checkpoint, None, self.params["vecnormalize"], required=self.vecnormalize_required
         )
         _import_sb3()
-        self.algo = self._model_algo(requested)
-        check_continuous(self.algo)
         self.recurrent = self.algo == "recurrent_ppo"
         self.deterministic = bool(self.params["deterministic"])
         self.model = self._load(algo_class(self.algo))

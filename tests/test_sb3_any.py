@@ -266,6 +266,9 @@ def test_errors_name_the_problem(models, tmp_path):
             make_agent(name, env, path=td3)
     with pytest.raises(ValueError, match="holds a TD3 model, not SAC"):
         make_agent("sb3", env, path=td3, algo="sac")
+    shutil.copy(td3, tmp_path / "td3.zip")  # without its statistics: the algorithm is still what is named
+    with pytest.raises(ValueError, match="holds a TD3 model, not PPO"):
+        make_agent("ppo", env, path=tmp_path / "td3.zip")
     # a zip that does not say which algorithm saved it: the message asks for algo=, which then works
     unknown = tmp_path / "unknown.zip"
     _rewrite_policy_module(td3, unknown, "my_package.policies")

@@ -28,6 +28,12 @@ corner-to-corner A* paths, the whole improved plan; and the first plan in a fres
 (subprocess, numba cache warm), next to the floor numba itself sets there (the first call of
 any cached kernel initialises numba's compiler context).
 
+Last, Theta* against A* (both ``h = Euclid``) on the same problems, interleaved, warm (compiled, the
+grid's clearance map built once and cached; its build time is printed apart): 2000 x 2000 and
+4000 x 4000 random grids (random rectangles and random cells, ~20 % blocked, three long problems each)
+and ``--theta-per-map`` problems of every Moving AI map, with the ratio of the total times (goal <= 3)
+and the worst per-problem ratio. Only that part: ``--skip-movingai --skip-lab --skip-anyangle``.
+
 Usage: ``python benchmarks/planners.py [--per-map 100] [--pf-per-map 3] [--maps den312d ...]``
 """
 

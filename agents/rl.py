@@ -45,6 +45,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..envs.observation import flatten_observation, unflatten_observation
 from ..planners.checks import check_choice, check_number
 from ..planners.geometry import wrap_angle
 from .base import Agent
@@ -224,17 +225,30 @@ class SB3Agent(Agent):
             ) from exc
 
     def _check_spaces(self) -> None:
-        env_space = self.unwrapped.observation_space
-        if self.tracker is not None:
+        """The model's observation space must be the env's (a subgoal policy's: plus ``"subgoal"``), in
+        either layout: a flat-trained model on a dict env sees the flattened observation, a dict-trained
+        one on a flat env the unflattened one (``self.obs_layout``: ``None``, ``"flatten"`` or
+        ``"unflatten"``); the action spaces must have the same shape."""
+        u = self.unwrapped
+        env_space, model_space = u.observation_space, self.model.observation_space
+        self.obs_layout = None
+        if isinstance(env_space, spaces.Box) and isinstance(model_space, spaces.Dict):
+            env_space = getattr(u, "dict_observation_space", env_space)
+            self.obs_layout = "unflatten" if isinstance(env_space, spaces.Dict) else None
+        if self.tracker is not None and isinstance(env_space, spaces.Dict):
             env_space = subgoal_observation_space(env_space)
+        elif isinstance(env_space, spaces.Dict) and isinstance(model_space, spaces.Box):
+            env_space = spaces.flatten_space(env_space)
+            self.obs_layout = "flatten"
         env_shapes = _space_shapes(env_space)
-        model_shapes = _space_shapes(self.model.observation_space)
+        model_shapes = _space_shapes(model_space)
         if env_shapes != model_shapes:
             raise ValueError(
-                f"{self.name} checkpoint {self.checkpoint} expects observations {model_shapes} "
-                f"but the env gives {env_shapes} (was it trained with different lidar_beams?)"
+                f"{self.name} checkpoint {self.checkpoint} expects observations {_space_shapes(model_space)} "
+                f"but the env gives {_space_shapes(u.observation_space)} (was it trained with different "
+                f"lidar_beams?)"
             )
-        act, env_act = self.model.action_space, self.unwrapped.action_space
+        act, env_act = self.model.action_space, u.action_space
         if not isinstance(act, spaces.Box) or act.shape != env_act.shape:
             raise ValueError(f"{self.name} checkpoint {self.checkpoint} acts in {act}, but the env's action "
                              f"space is {env_act}")
@@ -266,6 +280,12 @@ class SB3Agent(Agent):
             sg = np.tile(sg, (lidar.shape[0], 1))
         return {**obs, "subgoal": sg}
 
+    def _unflattened(self, obs):
+        return unflatten_observation(obs) if self.obs_layout == "unflatten" else obs
+
+    def _flattened(self, obs):
+        return flatten_observation(obs) if self.obs_layout == "flatten" else obs
+
     def _policy(self, obs, deterministic: bool, state=None, episode_start=None):
         """``(action, state)`` of the network on ``obs`` (normalised here); ``state`` is a recurrent
         policy's LSTM state (others return ``state`` unchanged)."""
@@ -280,7 +300,7 @@ class SB3Agent(Agent):
         return np.asarray(action, dtype=np.float32), state
 
     def _act(self, obs, info) -> np.ndarray:
-        obs = self.augment(obs, info)
+        obs = self._flattened(self.augment(self._unflattened(obs), info))
         if not self.recurrent:
             return self._policy(obs, self.deterministic)[0]
         start = np.array([self._episode_start])
@@ -295,6 +315,7 @@ class SB3Agent(Agent):
         pose from ``env.unwrapped.last_info`` (resetting its tracker on ``episode_start``, on the first
         call and when the env's step counter went back to 0) unless ``obs`` already holds ``"subgoal"``
         (an env wrapped in :class:`SubgoalObservation`)."""
+        obs = self._unflattened(obs)
         if self.tracker is not None and "subgoal" not in obs:
             info = self.unwrapped.last_info
             start = episode_start is not None and bool(np.any(episode_start))
@@ -305,6 +326,7 @@ class SB3Agent(Agent):
                 self.reset(single, info)
             self._last_step = step
             obs = self.augment(obs, info)
+        obs = self._flattened(obs)
         if self.recurrent:
             return self._policy(obs, deterministic, state, episode_start)
         return self._policy(obs, deterministic)[0], state

@@ -296,3 +296,50 @@ def test_errors_name_the_problem(models, tmp_path):
     with pytest.raises(ValueError, match="expects observations .*lidar_beams"):
         make_agent("sb3", wide, path=td3)
     wide.close()
+
+
+def test_flat_and_dict_models_run_on_either_observation_layout(models, tmp_path):
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    # a flat-trained PPO (MlpPolicy on observation="flat"), saved with its statistics
+    venv = VecNormalize(DummyVecEnv([lambda: make_env(observation="flat")]), norm_obs=True, norm_reward=False)
+    model = sb3.PPO("MlpPolicy", venv, policy_kwargs=dict(NET), seed=0, device="cpu", n_steps=32,
+                    batch_size=32, n_epochs=1)  # fmt: skip
+    model.learn(32)
+    model.save(tmp_path / "model.zip")
+    venv.save(tmp_path / "vecnormalize.pkl")
+    reference = sb3.PPO.load(tmp_path / "model.zip", device="cpu")
+    with open(tmp_path / "vecnormalize.pkl", "rb") as f:
+        vn = pickle.load(f)
+
+    def normalize(x):
+        z = (np.asarray(x, np.float64) - vn.obs_rms.mean) / np.sqrt(vn.obs_rms.var + vn.epsilon)
+        return np.clip(z, -vn.clip_obs, vn.clip_obs).astype(np.float32)
+
+    dict_env, flat_env = make_env(), make_env(observation="flat")
+    on_dict = make_agent("sb3", dict_env, path=tmp_path)
+    on_flat = make_agent("sb3", flat_env, path=tmp_path)
+    assert on_dict.obs_layout == "flatten" and on_flat.obs_layout is None
+    for (obs, info), (fobs, finfo) in zip(rollout(dict_env, 6, seed=4), rollout(flat_env, 6, seed=4)):
+        by_hand = np.concatenate([obs["goal"], obs["lidar"], obs["velocity"]])  # the flat layout
+        np.testing.assert_array_equal(fobs, by_hand)
+        want, _ = reference.predict(normalize(by_hand), deterministic=True)
+        np.testing.assert_allclose(on_dict.act(obs, info), want, atol=1e-6)
+        np.testing.assert_allclose(on_flat.act(fobs, finfo), want, atol=1e-6)
+    # a dict-trained model (the SAC above) on a flat env: the agent splits the vector back
+    sac = make_agent("sb3", flat_env, path=models["sac"])
+    assert sac.obs_layout == "unflatten"
+    sac_ref = sb3.SAC.load(models["sac"], device="cpu")
+    for fobs, finfo in rollout(flat_env, 4, seed=6):
+        parts = {"goal": fobs[:2], "lidar": fobs[2:-2], "velocity": fobs[-2:]}
+        want, _ = sac_ref.predict(hand_normalize(parts, vecnormalize_of(models["sac"])), deterministic=True)
+        np.testing.assert_allclose(sac.act(fobs, finfo), want, atol=1e-6)
+    dict_env.close()
+    flat_env.close()
+    # the harness (a dict env) runs the flat model
+    from astarlab.evaluate import run
+
+    table = run(agents=[f"sb3:path={tmp_path}"], episodes=1, humans=1, workers=1, out=False, progress=False,
+                plots=False, config={"lidar_beams": 16, "max_episode_seconds": 2.0})  # fmt: skip
+    (row,) = table.episodes
+    assert row["outcome"] in TERMINAL and not row.get("error")

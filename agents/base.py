@@ -33,7 +33,18 @@ import numpy as np
 
 from .params import Seed, check_params
 
-__all__ = ["Agent", "RandomAgent", "unwrap_env"]
+__all__ = ["Agent", "RandomAgent", "as_dict_observation", "unwrap_env"]
+
+
+def as_dict_observation(obs):
+    """``obs`` as the dict observation: an env made with ``observation="flat"`` gives one vector
+    (or a batch), which :func:`astarlab.envs.unflatten_observation` splits back into its parts;
+    a dict passes through unchanged."""
+    if hasattr(obs, "keys"):
+        return obs
+    from ..envs.observation import unflatten_observation
+
+    return unflatten_observation(obs)
 
 
 def unwrap_env(env):
@@ -104,6 +115,7 @@ class Agent:
         """Start an episode (plans, clears memories)."""
         if info is None:
             info = self.unwrapped.last_info
+        obs = as_dict_observation(obs)
         self._env_constants()
         self.path = None
         self.replans = 0
@@ -117,6 +129,7 @@ class Agent:
         """The normalised action ``float32 [v / v_max, omega / w_max]`` for this step."""
         if info is None:
             info = self.unwrapped.last_info
+        obs = as_dict_observation(obs)
         if not self._started:
             self.reset(obs, info)
         self._last_step = int(info.get("step", self._last_step + 1))
@@ -128,6 +141,7 @@ class Agent:
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
         """SB3-style ``(action, state)``; a batch of one observation gives a ``(1, 2)`` action."""
+        obs = as_dict_observation(obs)
         lidar = np.asarray(obs["lidar"])
         batched = lidar.ndim == 2
         if batched:

@@ -454,3 +454,24 @@ def test_driven_static_clearance_keeps_the_safety_margin_on_table2(tracker):
                 break
         assert info["outcome"] == "success", (k, info["outcome"])
         assert d_min >= 0.1 - 0.02, (k, d_min)
+
+
+# ============================================================ flat observations
+@pytest.mark.parametrize("name", ["improved_astar", "apf", "random"])
+def test_classical_agents_drive_a_flat_env_as_they_drive_the_dict_env(name):
+    """observation='flat' gives the agents one vector; they split it back (as_dict_observation) and
+    act exactly as on the dict env: same actions, same poses, same outcome."""
+    runs = []
+    for mode in ("dict", "flat"):
+        env = _make_env(scenario="lab", num_humans=2, max_episode_seconds=8.0, observation=mode)
+        agent = make_agent(name, env, **({"seed": 3} if name == "random" else {}))
+        info, poses = _episode(env, agent, seed=11)
+        runs.append((info["outcome"], poses))
+        env.close()
+    assert runs[0][0] == runs[1][0]
+    assert np.array_equal(runs[0][1], runs[1][1])
+    env = _make_env(scenario="lab", observation="flat")
+    obs, info = env.reset(seed=1)
+    assert isinstance(obs, np.ndarray) and obs.ndim == 1
+    action, _ = make_agent(name, env, **({"seed": 3} if name == "random" else {})).predict(obs[None, :])
+    assert action.shape == (1, 2)

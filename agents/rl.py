@@ -57,6 +57,7 @@ from .sb3_models import (
     algo_class,
     canonical_algo,
     check_continuous,
+    class_name,
     detect_algo,
     find_model,
     vecnormalize_candidates,
@@ -210,8 +211,8 @@ class SB3Agent(Agent):
             return detected
         if detected not in (None, requested) and {detected, requested} != {"td3", "ddpg"}:
             raise ValueError(
-                f"{self.checkpoint} holds a {detected.upper()} model, not {requested.upper()}: load it with "
-                f"sb3:path={self.checkpoint} (the algorithm is read from the zip) or algo={detected}"
+                f"{self.checkpoint} holds a {class_name(detected)} model, not {class_name(requested)}: load "
+                f"it with sb3:path={self.checkpoint} (the algorithm is read from the zip) or algo={detected}"
             )
         return requested
 

@@ -35,6 +35,7 @@ __all__ = [
     "ZOO_ENV_FOLDER",
     "algo_class",
     "canonical_algo",
+    "class_name",
     "check_continuous",
     "detect_algo",
     "find_model",
@@ -104,6 +105,11 @@ def check_continuous(algo: str) -> None:
             f"(Box(-1, 1, (2,)): [v / v_max, omega / w_max]), so a {cls} model cannot drive it; use a "
             f"continuous-action algorithm: {list(CONTINUOUS_ALGOS)}"
         )
+
+
+def class_name(algo: str) -> str:
+    """The class name of an algorithm (``"td3"`` -> ``"TD3"``, ``"recurrent_ppo"`` -> ``"RecurrentPPO"``)."""
+    return _ALGOS[canonical_algo(algo)][1]
 
 
 def algo_class(algo: str):

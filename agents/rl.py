@@ -45,10 +45,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..envs.observation import flatten_observation, unflatten_observation
+from ..envs.observation import flatten_observation
 from ..planners.checks import check_choice, check_number
 from ..planners.geometry import wrap_angle
-from .base import Agent
+from .base import Agent, as_dict_observation
 from .params import Flag, Kind, PathArg
 from .sb3_models import (
     ALGO_NAMES,
@@ -226,16 +226,15 @@ class SB3Agent(Agent):
             ) from exc
 
     def _check_spaces(self) -> None:
-        """The model's observation space must be the env's (a subgoal policy's: plus ``"subgoal"``), in
-        either layout: a flat-trained model on a dict env sees the flattened observation, a dict-trained
-        one on a flat env the unflattened one (``self.obs_layout``: ``None``, ``"flatten"`` or
-        ``"unflatten"``); the action spaces must have the same shape."""
+        """The model's observation space must be the env's dict space (a subgoal policy's: plus
+        ``"subgoal"``), or its flattened form: the agent sees the dict observation (``Agent.act`` splits
+        a flat env's vector) and a flat-trained model gets it flattened (``self.obs_layout ==
+        "flatten"``, else ``None``). The action spaces must have the same shape."""
         u = self.unwrapped
         env_space, model_space = u.observation_space, self.model.observation_space
-        self.obs_layout = None
-        if isinstance(env_space, spaces.Box) and isinstance(model_space, spaces.Dict):
+        if isinstance(env_space, spaces.Box):  # observation="flat": the agent sees the dict
             env_space = getattr(u, "dict_observation_space", env_space)
-            self.obs_layout = "unflatten" if isinstance(env_space, spaces.Dict) else None
+        self.obs_layout = None
         if self.tracker is not None and isinstance(env_space, spaces.Dict):
             env_space = subgoal_observation_space(env_space)
         elif isinstance(env_space, spaces.Dict) and isinstance(model_space, spaces.Box):
@@ -281,9 +280,6 @@ class SB3Agent(Agent):
             sg = np.tile(sg, (lidar.shape[0], 1))
         return {**obs, "subgoal": sg}
 
-    def _unflattened(self, obs):
-        return unflatten_observation(obs) if self.obs_layout == "unflatten" else obs
-
     def _flattened(self, obs):
         return flatten_observation(obs) if self.obs_layout == "flatten" else obs
 
@@ -301,7 +297,7 @@ class SB3Agent(Agent):
         return np.asarray(action, dtype=np.float32), state
 
     def _act(self, obs, info) -> np.ndarray:
-        obs = self._flattened(self.augment(self._unflattened(obs), info))
+        obs = self._flattened(self.augment(obs, info))  # Agent.act hands a dict
         if not self.recurrent:
             return self._policy(obs, self.deterministic)[0]
         start = np.array([self._episode_start])
@@ -316,7 +312,7 @@ class SB3Agent(Agent):
         pose from ``env.unwrapped.last_info`` (resetting its tracker on ``episode_start``, on the first
         call and when the env's step counter went back to 0) unless ``obs`` already holds ``"subgoal"``
         (an env wrapped in :class:`SubgoalObservation`)."""
-        obs = self._unflattened(obs)
+        obs = as_dict_observation(obs)
         if self.tracker is not None and "subgoal" not in obs:
             info = self.unwrapped.last_info
             start = episode_start is not None and bool(np.any(episode_start))

@@ -319,16 +319,18 @@ def test_flat_and_dict_models_run_on_either_observation_layout(models, tmp_path)
     dict_env, flat_env = make_env(), make_env(observation="flat")
     on_dict = make_agent("sb3", dict_env, path=tmp_path)
     on_flat = make_agent("sb3", flat_env, path=tmp_path)
-    assert on_dict.obs_layout == "flatten" and on_flat.obs_layout is None
+    assert on_dict.obs_layout == on_flat.obs_layout == "flatten"  # the agent sees dicts, the model a vector
     for (obs, info), (fobs, finfo) in zip(rollout(dict_env, 6, seed=4), rollout(flat_env, 6, seed=4)):
         by_hand = np.concatenate([obs["goal"], obs["lidar"], obs["velocity"]])  # the flat layout
         np.testing.assert_array_equal(fobs, by_hand)
         want, _ = reference.predict(normalize(by_hand), deterministic=True)
         np.testing.assert_allclose(on_dict.act(obs, info), want, atol=1e-6)
         np.testing.assert_allclose(on_flat.act(fobs, finfo), want, atol=1e-6)
-    # a dict-trained model (the SAC above) on a flat env: the agent splits the vector back
+    batch, _ = on_flat.predict(np.stack([fobs, fobs]))  # SB3-style, a batch of flat vectors
+    np.testing.assert_allclose(batch, np.tile(want, (2, 1)), atol=1e-6)
+    # a dict-trained model (the SAC above) on a flat env: the vector is split back
     sac = make_agent("sb3", flat_env, path=models["sac"])
-    assert sac.obs_layout == "unflatten"
+    assert sac.obs_layout is None
     sac_ref = sb3.SAC.load(models["sac"], device="cpu")
     for fobs, finfo in rollout(flat_env, 4, seed=6):
         parts = {"goal": fobs[:2], "lidar": fobs[2:-2], "velocity": fobs[-2:]}

@@ -259,6 +259,15 @@ def _timeout(text: str) -> float:
     return v
 
 
+def _add_output_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument(
+        "--video", type=_nonneg_int, default=0, metavar="N",
+        help="also write an mp4 of each agent's first N episodes to <out>/videos/ (extra: astarlab[video])",
+    )  # fmt: skip
+
+
 #: Seconds an episode may run before the CLI ends it as an error (``--episode-timeout``).
 DEFAULT_EPISODE_TIMEOUT = 600.0
 EXIT_CODES = """exit status:
@@ -309,8 +318,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--person-ignores-robot", action="store_true",
         help="paper suite: the Table 3 person does not react to the robot (default: social force, reacts)",
     )  # fmt: skip
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    _add_output_flags(p)
     return p  # fmt: skip
 
 
@@ -318,6 +326,8 @@ def _main_paper(args) -> list[dict]:
     fixed = [f"--{k}" for k in ("agents", "scenario", "episodes", "humans") if getattr(args, k) is not None]
     if args.resume:
         fixed.append("--resume")
+    if args.video:
+        fixed.append("--video")
     if fixed:
         raise EvaluationError(f"--suite paper fixes its agents, scenarios and runs; drop {' '.join(fixed)}")
     t0 = time.perf_counter()
@@ -341,7 +351,8 @@ def _main_run(args) -> Table:
                workers=args.workers, out=args.out, config=base.get("config"), suite=args.suite,
                progress=not args.no_progress, plots=not args.no_plots,
                skip_unavailable=bool(args.suite) and not args.agents,
-               episode_timeout=args.episode_timeout or None, resume=args.resume)  # fmt: skip
+               episode_timeout=args.episode_timeout or None, resume=args.resume,
+               video=args.video)  # fmt: skip
 
 
 def _print_run(table: Table, t0: float) -> None:

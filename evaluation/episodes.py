@@ -4,6 +4,7 @@ the episode seeds, and :func:`run_episode` (drive, record, score)."""
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -170,6 +171,23 @@ class _Episode:
         self.row.update(seed=int(seed), outcome="error", success=0, steps=0, replans=0, planning_time_s=0.0)
         self.act_time = 0.0
         self.agent = None
+        self.video = None  # an EpisodeVideo while recording (run_episode's ``video``)
+        self.render_s = 0.0
+
+    def frame(self) -> None:
+        """Add a video frame (when recording) with the agent's planned path; a failing video stops the
+        recording with a warning, never the episode."""
+        if self.video is None:
+            return
+        t0 = time.perf_counter()
+        try:
+            self.video.frame(self.env, getattr(self.agent, "path", None))
+        except Exception as exc:  # noqa: BLE001 -- the video is a by-product of the episode
+            print(f"astarlab-evaluate: warning: video {self.video.path.name} not written: "
+                  f"{type(exc).__name__}: {exc}", file=sys.stderr)  # fmt: skip
+            self.video.close(keep=False)
+            self.video = None
+        self.render_s += time.perf_counter() - t0
 
     def record(self, info) -> None:
         traj, u = self.traj, self.u
@@ -200,6 +218,7 @@ class _Episode:
         self.agent = spec.make(self.env, seed=seed)
         self.agent.reset(obs, info)
         self.act_time += time.perf_counter() - t0
+        self.frame()
         return obs, info
 
     def loop(self, obs, info, max_steps: int | None) -> None:
@@ -208,29 +227,34 @@ class _Episode:
         limit = max_steps or 10**7
         outcome = "running"
         loop_t0 = time.perf_counter()
+        render0 = self.render_s
         while outcome == "running":
             t0 = time.perf_counter()
             action = self.agent.act(obs, info)
             self.act_time += time.perf_counter() - t0
             obs, _reward, terminated, truncated, info = self.env.step(action)
             self.record(info)
+            self.frame()
             row["steps"] += 1
             outcome = info.get("outcome", "running")
             if (terminated or truncated) and outcome == "running":
                 outcome = "timeout"
             if outcome == "running" and row["steps"] >= limit:
                 outcome = "timeout"
-        loop_wall = time.perf_counter() - loop_t0
+        loop_wall = time.perf_counter() - loop_t0 - (self.render_s - render0)  # not the video's time
         if outcome not in OUTCOMES:
             raise RuntimeError(f"env reported unknown outcome {outcome!r}")
         row["outcome"] = outcome
         row["step_wall_ms"] = 1000.0 * loop_wall / max(1, row["steps"])
 
 
-def _drive(env, spec: AgentSpec, seed: int, reset_options: dict | None, max_steps: int | None) -> dict:
-    """Run one episode on ``env``; returns ``(metrics row, trajectory)``. Never raises."""
+def _drive(env, spec: AgentSpec, seed: int, reset_options: dict | None, max_steps: int | None,
+           video=None) -> dict:  # fmt: skip
+    """Run one episode on ``env`` (its frames into ``video``, an EpisodeVideo, unless None); returns
+    ``(metrics row, trajectory)``. Never raises."""
     t_wall0 = time.perf_counter()
     ep = _Episode(env, seed)
+    ep.video = video
     row = ep.row
     try:
         obs, info = ep.start(spec, seed, reset_options)
@@ -243,7 +267,9 @@ def _drive(env, spec: AgentSpec, seed: int, reset_options: dict | None, max_step
         row["replans"] = int(getattr(ep.agent, "replans", 0) or 0)
         row["planning_time_s"] = float(getattr(ep.agent, "planning_time", 0.0) or 0.0)
     row["act_time_s"] = ep.act_time
-    row["episode_wall_s"] = time.perf_counter() - t_wall0
+    row["episode_wall_s"] = time.perf_counter() - t_wall0 - ep.render_s
+    if ep.video is not None:
+        ep.video.close(keep=True)
     _fill_metrics(row, ep.traj, env)
     return row, pack_trajectory(ep.traj)
 
@@ -293,6 +319,7 @@ def run_episode(
     options: dict | None = None,
     max_steps: int | None = None,
     trajectory: bool = False,
+    video=None,
 ):
     """Run one episode and return its metrics row (:data:`EPISODE_COLUMNS`).
 
@@ -305,13 +332,23 @@ def run_episode(
         options: ``env.reset(options=...)`` overrides (e.g. ``start``, ``goal``, ``humans``).
         trajectory: also return the recorded trajectory ``(row, traj)``; ``traj`` has arrays
             ``t, x, y, theta, v, w, d_obs`` (N+1) and ``humans`` (N+1, H, 2).
+        video: a file path: also write the episode as an mp4 there (``rgb_array`` frames at the env's
+            ``render_fps``, the agent's planned path drawn; :mod:`~astarlab.evaluation.video`); the
+            row is the same as without it.
     """
     spec = parse_agent(agent)
     cfg = scenario_config(scenario, humans, config)
+    if video is not None:
+        cfg["render_mode"] = "rgb_array"
     env = None
     try:
         env = make_env(cfg)
-        row, traj = _drive(env, spec, seed, options, max_steps)
+        recorder = None
+        if video is not None:
+            from .video import EpisodeVideo
+
+            recorder = EpisodeVideo(video, env.metadata["render_fps"])
+        row, traj = _drive(env, spec, seed, options, max_steps, recorder)
     except Exception as exc:  # noqa: BLE001 -- env construction failed
         row = {c: None for c in EPISODE_COLUMNS}
         row.update(seed=int(seed), outcome="error", success=0, steps=0, error=f"{type(exc).__name__}: {exc}")

@@ -2,7 +2,9 @@
 ``--out`` and renamed into place only once all of them are complete, so a failure midway leaves the
 previous results untouched, never a mix of old and new. Files an earlier run wrote (listed in its
 manifest ``.astarlab-files``, or the harness's usual names) that this run does not write -- e.g. the
-PNGs of a re-run with ``--no-plots`` -- are removed; any other file in ``--out`` is left alone."""
+PNGs of a re-run with ``--no-plots`` -- are removed; any other file in ``--out`` is left alone. Files in a
+subfolder of the staging folder (``videos/<agent>_ep<k>.mp4``) are published, listed and removed by
+their relative path (``videos/...``); a subfolder left empty is removed."""
 
 from __future__ import annotations
 
@@ -39,15 +41,19 @@ class Staging:
         """Rename every staged file into ``out``, remove the stale ones, write the manifest; returns the
         names this run wrote (the staged files plus ``also``, files already written into ``out``)."""
         self.out.mkdir(parents=True, exist_ok=True)
-        new = sorted(p.name for p in self.dir.iterdir())
+        new = sorted(p.relative_to(self.dir).as_posix() for p in self.dir.rglob("*") if p.is_file())
         written = sorted(set(new) | {n for n in also if (self.out / n).exists()})
         stale = self._old_owned() - set(written) - {MANIFEST}
         for name in new:
+            (self.out / name).parent.mkdir(parents=True, exist_ok=True)
             os.replace(self.dir / name, self.out / name)
         for name in stale:
             p = self.out / name
-            if p.is_file():
-                p.unlink()
+            if ".." in Path(name).parts or not p.is_file():
+                continue
+            p.unlink()
+            if p.parent != self.out and not any(p.parent.iterdir()):
+                p.parent.rmdir()  # e.g. videos/ of a run with --video, re-run without
         tmp = self.out / (MANIFEST + ".tmp")
         tmp.write_text("\n".join(written) + "\n")
         os.replace(tmp, self.out / MANIFEST)

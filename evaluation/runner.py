@@ -30,6 +30,7 @@ from .pool import run_pool
 from .report import plot_metrics, plot_trajectories, write_results
 from .stats import summarize
 from .table import Table
+from .video import assign_videos, check_video, stage_videos, video_dir
 
 
 # ========================================================================================= tasks & pool
@@ -46,6 +47,7 @@ class Task:
     humans: int | None
     config: dict | None
     options: dict | None = None
+    video: str | None = None  # write the episode's mp4 there (evaluation.video)
 
 
 _WARM: set = set()
@@ -79,9 +81,8 @@ def warm_up(task: Task) -> None:
 def run_task(task: Task):
     """Warm up (:func:`warm_up`), then run the task's episode; returns ``(order, row, trajectory)``."""
     warm_up(task)
-    row, traj = run_episode(
-        task.spec, task.scenario, task.seed, task.humans, task.config, options=task.options, trajectory=True
-    )
+    row, traj = run_episode(task.spec, task.scenario, task.seed, task.humans, task.config,
+                            options=task.options, trajectory=True, video=task.video)  # fmt: skip
     row["episode"] = task.episode
     return task.order, row, traj
 
@@ -311,9 +312,11 @@ def _open_journal(out: Path, meta: dict, resume: bool) -> tuple[Journal, dict]:
         raise EvaluationError(f"--out {out}: cannot write {path.name} ({exc.strerror or exc})") from None
 
 
-def _finish(out, results: dict, labels: list[str], cfg: dict, meta: dict, plots: bool) -> Table:
+def _finish(out, results: dict, labels: list[str], cfg: dict, meta: dict, plots: bool,
+            videos: tuple | None = None) -> Table:  # fmt: skip
     """The summary of the finished episodes in ``results``; written into ``out`` (unless False) through
-    a staging folder (:class:`~astarlab.evaluation.output.Staging`). ``table.written`` lists the files."""
+    a staging folder (:class:`~astarlab.evaluation.output.Staging`), with the ``videos``
+    ``(pending folder, names)`` that were written. ``table.written`` lists the files."""
     finished = list(results.values())
     rows = sorted((r for r, _ in finished), key=lambda r: (labels.index(r["agent"]), r["episode"]))
     table = summarize(rows, labels)
@@ -326,6 +329,8 @@ def _finish(out, results: dict, labels: list[str], cfg: dict, meta: dict, plots:
     try:
         trajs = {(r["agent"], r["episode"]): t for r, t in finished}
         _write_run(stage.dir, table, trajs, cfg, meta, plots)
+        if videos is not None:
+            stage_videos(*videos, stage.dir)
         table.written = stage.publish(also=(JOURNAL_NAME,))
     except Exception as exc:  # noqa: BLE001 -- disk full, a plot failing, ...
         stage.discard()
@@ -357,6 +362,7 @@ def run(
     skip_unavailable: bool = False,
     episode_timeout: float | None = None,
     resume: bool = False,
+    video: int = 0,
 ) -> Table:
     """Evaluate ``agents`` on ``episodes`` seeded episodes of ``scenario``; write results to ``out``.
 
@@ -374,12 +380,14 @@ def run(
     that runs longer as an error; with it, or ``workers > 1``, episodes run in worker processes. An
     interrupt (``KeyboardInterrupt`` or :class:`~astarlab.evaluation.common.Interrupted`) writes the
     finished episodes with the summary marked partial, then propagates. :class:`OutputError` if the
-    final files cannot be written (the journal is kept).
+    final files cannot be written (the journal is kept). ``video=N`` also writes an mp4 of each agent's
+    first N episodes into ``<out>/videos/<agent>_ep<k>.mp4`` (:mod:`~astarlab.evaluation.video`).
     """
     specs = [parse_agent(a) for a in ([agents] if isinstance(agents, (str, AgentSpec)) else agents)]
     cfg = scenario_config(scenario, humans, config)
     if out is not False:
         out = Path(_default_out(scenario, suite) if out is None else out)
+    video = check_video(video, out)
     if validate:
         skipped: list | None = [] if skip_unavailable else None
         where = None if out is False else out
@@ -389,7 +397,8 @@ def run(
     meta = dict(scenario=scenario, episodes=episodes, seed=seed, humans=humans, config=config,
                 suite=suite, agents=[s.label for s in specs])  # fmt: skip
     tasks = _run_tasks(specs, scenario, episodes, seed, humans, config)
-    run_opts = dict(workers=int(workers), progress=progress, timeout=episode_timeout, resume=resume)
+    run_opts = dict(workers=int(workers), progress=progress, timeout=episode_timeout, resume=resume,
+                    video=video)  # fmt: skip
     return _run_journaled(tasks, out, cfg, meta, plots, run_opts)
 
 
@@ -400,6 +409,10 @@ def _run_journaled(tasks: list[Task], out, cfg: dict, meta: dict, plots: bool, o
     if out is not False:
         out = check_out(out)
         journal, results = _open_journal(out, meta, opts["resume"])
+    videos = None
+    if opts.get("video"):
+        pending = video_dir(out, fresh=not opts["resume"])
+        videos = (pending, assign_videos(tasks, opts["video"], pending))
     todo = [t for t in tasks if t.order not in results]
     import scipy.stats  # noqa: F401 -- the summary needs it; loaded now, an interrupt's write is quick
 
@@ -418,4 +431,4 @@ def _run_journaled(tasks: list[Task], out, cfg: dict, meta: dict, plots: bool, o
     finally:
         if journal is not None:
             journal.close()
-    return _finish(out, results, meta["agents"], cfg, meta, plots)
+    return _finish(out, results, meta["agents"], cfg, meta, plots, videos)

@@ -18,6 +18,7 @@ import numpy as np
 from . import scenarios as _sc
 from .maps import ros_map
 from .observation import OBSERVATION_MODES
+from .people.params import MAX_HUMAN_SPEED
 
 __all__ = [
     "RENDER_MODES",
@@ -180,8 +181,10 @@ def _check_human_options(cfg: dict) -> None:
         lo, hi = (float(v) for v in hs)
     except (TypeError, ValueError):
         raise ValueError(f"config 'human_speed' must be a (low, high) pair of m/s, got {hs!r}") from None
-    if not (0 < lo <= hi < math.inf):
-        raise ValueError(f"config 'human_speed' must satisfy 0 < low <= high, got {hs!r}")
+    if not (0 < lo <= hi <= MAX_HUMAN_SPEED):
+        raise ValueError(
+            f"config 'human_speed' must satisfy 0 < low <= high <= {MAX_HUMAN_SPEED:g} m/s, got {hs!r}"
+        )
     if cfg["human_behaviour"] not in (*_sc.BEHAVIOURS, "mixed"):
         raise ValueError(
             f"config 'human_behaviour' must be one of {(*_sc.BEHAVIOURS, 'mixed')}, "

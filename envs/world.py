@@ -40,9 +40,9 @@ People
     Kinematic ``pymunk.Circle`` bodies (radius ``human_radius``) moved by the compiled
     social force model of :mod:`astarlab.envs.people.model` (Helbing & Molnar 1995) along
     their :class:`~astarlab.envs.scenarios.HumanSpec` routes. Each control step the
-    social force model advances the people by ``dt`` (``human_substeps`` integration
-    steps, walls enforced by projection) and their pymunk bodies are given the matching
-    constant velocity over the step, so the robot meets them where they are (pymunk's
+    social force model advances the people by ``dt`` (``human_substeps`` integration steps or more,
+    :func:`~.people.model.integration_steps`; walls by projection) and their pymunk bodies are given
+    the matching constant velocity over the step, so the robot meets them where they are (pymunk's
     positions equal the model's to rounding). People collide only with the robot in
     pymunk (shape filters drop people-wall and people-people pairs; the social force
     keeps them apart). ``humans_react_to_robot=False`` makes the robot invisible to
@@ -510,7 +510,7 @@ class World:
                 self.crowd.route_pts,
                 self.time,
                 dt,
-                self.human_substeps,
+                people_model.integration_steps(self.crowd.hs, dt, self.human_substeps, self.social_force),
                 self._sf_params,
                 x,
                 y,

@@ -48,6 +48,7 @@ def test_config_must_be_a_dict(config):
         AStarLabEnv(config)
 
 
+SPEED = r"HumanSpec.speed \(m/s\) must be a finite number in \[0, 10.0\],"
 ROUTE = [[-1.46, -0.76], [1.0, 1.0]]  # free lab points
 HUMAN_CASES = [
     (
@@ -61,8 +62,8 @@ HUMAN_CASES = [
     ),
     ({"route": [[0, 0, 0]], "speed": 1.0}, r"HumanSpec.route must be a \(K, 2\) array.*shape \(1, 3\)"),
     ({"route": [[np.nan, 0.0]], "speed": 1.0}, r"HumanSpec.route holds a non-finite waypoint"),
-    ({"route": ROUTE, "speed": "fast"}, r"HumanSpec.speed \(m/s\) must be a finite number >= 0, got 'fast'"),
-    ({"route": ROUTE, "speed": -1.0}, r"HumanSpec.speed \(m/s\) must be a finite number >= 0, got -1.0"),
+    ({"route": ROUTE, "speed": "fast"}, SPEED + r" got 'fast'"),
+    ({"route": ROUTE, "speed": -1.0}, SPEED + r" got -1.0"),
     (
         {"route": ROUTE, "speed": 1.0, "loop": "yes"},
         r"HumanSpec.loop must be a bool \(true or false\), got 'yes'",

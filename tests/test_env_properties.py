@@ -282,6 +282,60 @@ def test_a_crowd_that_fits_or_is_given_does_not_warn():
         AStarLabEnv(scenario="crossing", num_humans=200).reset(seed=0)  # one scripted person
 
 
+# ---------------------------------------------------------------- fast people
+@pytest.mark.parametrize("speed, dt", [((9.0, 10.0), 0.3), ((1.0, 1.3), 1.0)])
+def test_fast_people_never_leave_the_map_or_enter_a_wall(speed, dt):
+    """People integrate in more steps when they are fast or dt is long (integration_steps), so
+    their centres stay inside the map and off every occupied cell (before this, human_speed
+    (30, 40) put 1,290 of 4,800 person-steps outside the map; with the default 2 steps these two
+    cases put 2 and 122 person-steps outside the map or on a wall)."""
+    env = AStarLabEnv(scenario="lab", num_humans=8, human_speed=speed, dt=dt, substeps=max(10, int(dt * 100)),
+                      max_episode_seconds=1e6)  # fmt: skip
+    grid = None
+    outside = inside_wall = seen = 0
+    for seed in (0, 1):
+        env.reset(seed=seed)
+        grid = env.static_map
+        x0, x1, y0, y1 = grid.extent
+        for _ in range(150):
+            _, _, term, trunc, _ = env.step(np.zeros(2, np.float32))  # the robot stands still
+            P = env.human_positions()
+            seen += len(P)
+            out = (P[:, 0] < x0) | (P[:, 0] > x1) | (P[:, 1] < y0) | (P[:, 1] > y1)
+            outside += int(out.sum())
+            rc = np.atleast_2d(grid.world_to_cell(P[~out]))
+            inside_wall += int(grid.occupied[rc[:, 0], rc[:, 1]].sum()) if len(rc) else 0
+            if term or trunc:
+                break
+    assert seen > 1000
+    assert outside == 0 and inside_wall == 0, (outside, inside_wall, seen)
+
+
+def test_people_integration_steps_grow_with_speed_and_dt():
+    from astarlab.envs.people.model import HS_COLS, HS_R, HS_SPEED, STEP_FRACTION, integration_steps
+    from astarlab.envs.people.params import SocialForceParams
+
+    hs = np.zeros((3, HS_COLS))
+    hs[:, HS_R] = 0.25
+    hs[:, HS_SPEED] = (1.0, 1.3, 1.1)
+    sf = SocialForceParams()
+    assert integration_steps(hs, 0.1, 2, sf) == 2  # the default people keep the default
+    assert integration_steps(hs[:0], 0.1, 2, sf) == 2
+    hs[1, HS_SPEED] = 10.0  # 1.3 * 10 * 0.1 / (0.35 * 0.25) = 14.9
+    need = math.ceil(sf.max_speed_factor * 10.0 * 0.1 / (STEP_FRACTION * 0.25))
+    assert integration_steps(hs, 0.1, 2, sf) == need
+    assert integration_steps(hs, 0.1, 2, sf) == 15
+
+
+def test_people_faster_than_the_bound_are_rejected():
+    with pytest.raises(ValueError, match=r"human_speed' must satisfy 0 < low <= high <= 10 m/s"):
+        AStarLabEnv(human_speed=(30.0, 40.0))
+    from astarlab.envs.scenarios import HumanSpec
+
+    with pytest.raises(ValueError, match=r"HumanSpec.speed \(m/s\) must be a finite number in \[0, 10.0\]"):
+        HumanSpec(np.array([[0.0, 0.0], [1.0, 0.0]]), 1e6)
+
+
 # ---------------------------------------------------------------- ROS map cache
 def test_ros_map_reloads_a_rewritten_image(tmp_path):
     from astarlab.envs import maps

@@ -254,6 +254,25 @@ HI_WP, HI_START, HI_LEN, HI_LOOP, HI_MODE, HI_FINISHED, HI_LOOP0, HI_STUCK, HI_N
 HI_COLS = 10
 
 
+#: the largest share of a person's radius one social-force integration step may move them
+STEP_FRACTION = 0.35
+
+
+def integration_steps(hs: np.ndarray, dt: float, base: int, params) -> int:
+    """Integration steps for :func:`social_force_step` over ``dt``: ``base``, or more when a person
+    could move more than :data:`STEP_FRACTION` of their radius in one (fast people or a long
+    ``dt``), so that nobody tunnels through a wall. The default people (1.0-1.3 m/s, radius
+    0.25 m, dt 0.1 s) need 2, the World's default ``human_substeps``. ``params``: the
+    :class:`~.params.SocialForceParams` (its ``max_speed_factor`` caps a person's speed)."""
+    if len(hs) == 0:
+        return int(base)
+    v_top = float(params.max_speed_factor) * float(hs[:, HS_SPEED].max())
+    step = STEP_FRACTION * float(hs[:, HS_R].min())
+    if step <= 0.0:
+        return int(base)
+    return max(int(base), int(math.ceil(v_top * dt / step)))
+
+
 @njit(cache=True)
 def social_force_step(hs, hi, route_pts, t0, dt, nsub, params, rx, ry, rr, rects, bin_start, bin_items, geom):
     """Advance all people by ``dt`` in ``nsub`` substeps, in place.

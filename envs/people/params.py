@@ -19,6 +19,10 @@ P_CUT_R, P_STEER, P_PASS, P_SLOW, P_STOP, P_STUCK_T, P_STUCK_D = 15, 16, 17, 18,
 P_STEER_H, P_PASS_H = 22, 23
 N_PARAMS = 24
 
+#: the fastest preferred speed a person may have, m/s (``human_speed``, ``HumanSpec.speed``);
+#: sprinters peak near 12 m/s
+MAX_HUMAN_SPEED = 10.0
+
 
 #: parameters that must be >= 0 (``validate``; ``tau``, the ``b_*`` ranges, ``max_speed_factor`` and
 #: ``waypoint_tolerance`` must be > 0, ``phi`` any finite angle)

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..maps import grid_cache
 from .crowd import BEHAVIOURS
+from .params import MAX_HUMAN_SPEED
 from .router import people_router
 
 __all__ = [
@@ -39,7 +40,6 @@ __all__ = [
 ]
 
 MIXED_P = (0.4, 0.4, 0.2)  # crossing, random, static
-
 
 @dataclass
 class HumanSpec:
@@ -77,7 +77,7 @@ class HumanSpec:
         self.route = route
         if self.behaviour not in BEHAVIOURS:
             raise ValueError(f"HumanSpec.behaviour must be one of {BEHAVIOURS}, got {self.behaviour!r}")
-        self.speed = check_number("HumanSpec.speed (m/s)", self.speed, minimum=0)
+        self.speed = check_number("HumanSpec.speed (m/s)", self.speed, minimum=0, maximum=MAX_HUMAN_SPEED)
         self.start_delay = check_number("HumanSpec.start_delay (s)", self.start_delay, minimum=0)
         self.loop = check_bool("HumanSpec.loop", self.loop)
 

@@ -7,10 +7,12 @@ Tiny PPO, A2C, SAC, TD3, DDPG and RecurrentPPO models are trained here (a few do
 Each is loaded with no ``algo`` given, and its actions must equal the algorithm's own class loading the
 zip (``TD3.load``, ...) and predicting deterministically on observations normalised by hand from the
 pickled running statistics (an independent re-implementation of ``VecNormalize.normalize_obs``), and on
-the raw observations when the statistics are absent. A harness episode (``evaluate.run``) must be the
-episode the model drives by hand. Errors: unknown / discrete algorithms, a zip that does not say its
-algorithm, a TD3 zip given to ``sac`` / ``ppo`` (the old ``unexpected keyword argument 'use_sde'``),
-mismatched observations.
+the raw observations when the statistics are absent; sb3_contrib's TQC, TRPO, CrossQ and ARS the same
+way (raw observations; CrossQ and ARS have no Dict policy, so they train on ``observation="flat"``). A
+flat-trained model runs on a dict env and a dict-trained one on a flat env. A harness episode
+(``evaluate.run``) must be the episode the model drives by hand. Errors: unknown / discrete algorithms,
+a zip that does not say its algorithm, a TD3 zip given to ``sac`` / ``ppo`` (the old ``unexpected keyword
+argument 'use_sde'``), mismatched observations.
 """
 
 from __future__ import annotations
@@ -345,3 +347,31 @@ def test_flat_and_dict_models_run_on_either_observation_layout(models, tmp_path)
                 plots=False, config={"lidar_beams": 16, "max_episode_seconds": 2.0})  # fmt: skip
     (row,) = table.episodes
     assert row["outcome"] in TERMINAL and not row.get("error")
+
+
+CONTRIB = {  # sb3_contrib algo -> (policy, observation layout, constructor kwargs, timesteps)
+    "tqc": ("MultiInputPolicy", "dict", {"learning_starts": 20, "batch_size": 8, "buffer_size": 100,
+                                          "top_quantiles_to_drop_per_net": 1}, 24),
+    "trpo": ("MultiInputPolicy", "dict", {"n_steps": 16, "batch_size": 16}, 16),
+    "crossq": ("MlpPolicy", "flat", {"learning_starts": 20, "batch_size": 8, "buffer_size": 100}, 30),
+    "ars": ("MlpPolicy", "flat", {"n_delta": 2, "n_top": 1}, 100),
+}
+
+
+@pytest.mark.parametrize("algo", list(CONTRIB))
+def test_sb3_contrib_algorithms_are_read_from_the_zip(tmp_path, algo):
+    contrib = pytest.importorskip("sb3_contrib")
+    cls = {"tqc": contrib.TQC, "trpo": contrib.TRPO, "crossq": contrib.CrossQ, "ars": contrib.ARS}[algo]
+    policy, layout, kwargs, steps = CONTRIB[algo]
+    env = make_env(observation=layout)
+    small = {"n_quantiles": 5, "n_critics": 1} if algo == "tqc" else {}
+    model = cls(policy, env, policy_kwargs={**NET, **small}, seed=0, device="cpu", **kwargs)
+    model.learn(steps)
+    model.save(tmp_path / "m.zip")
+    reference = cls.load(tmp_path / "m.zip", device="cpu")
+    agent = make_agent("sb3", env, path=tmp_path / "m.zip")  # no statistics: raw observations
+    assert agent.algo == algo and agent.normalizer is None
+    for obs, info in rollout(env, 4, seed=8):
+        want, _ = reference.predict(obs, deterministic=True)
+        np.testing.assert_allclose(agent.act(obs, info), want, atol=1e-6)
+    env.close()

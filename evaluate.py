@@ -301,6 +301,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--workers", type=_positive_int, default=1, help="process pool size (results do not depend on it)"
     )
+    p.add_argument(
+        "--backend", choices=("local", "ray"), default="local",
+        help="local: this machine's process pool (default); ray: each episode a Ray task (astarlab[ray])",
+    )  # fmt: skip
+    p.add_argument(
+        "--ray-address", default=None, metavar="ADDRESS",
+        help="with --backend ray: a running cluster's address (host:port or 'auto'; default: a local Ray)",
+    )  # fmt: skip
     p.add_argument("--out", default=None, help="output folder (default results/<suite or scenario>)")
     p.add_argument("--suite", choices=SUITES, default=None, help="quick | paper | crowd")
     p.add_argument(
@@ -326,6 +334,8 @@ def _main_paper(args) -> list[dict]:
     fixed = [f"--{k}" for k in ("agents", "scenario", "episodes", "humans") if getattr(args, k) is not None]
     if args.resume:
         fixed.append("--resume")
+    if args.backend != "local" or args.ray_address:
+        fixed.append("--backend/--ray-address (the paper suite runs on the local pool)")
     if args.video:
         fixed.append("--video")
     if fixed:
@@ -352,7 +362,7 @@ def _main_run(args) -> Table:
                progress=not args.no_progress, plots=not args.no_plots,
                skip_unavailable=bool(args.suite) and not args.agents,
                episode_timeout=args.episode_timeout or None, resume=args.resume,
-               video=args.video)  # fmt: skip
+               video=args.video, backend=args.backend, ray_address=args.ray_address)  # fmt: skip
 
 
 def _print_run(table: Table, t0: float) -> None:

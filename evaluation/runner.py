@@ -27,6 +27,7 @@ from .episodes import (
 from .journal import JOURNAL_NAME, Journal, read_journal
 from .output import Staging
 from .pool import run_pool
+from .ray_backend import check_backend
 from .report import plot_metrics, plot_trajectories, write_results
 from .stats import summarize
 from .table import Table
@@ -100,7 +101,8 @@ def _first_line(exc: BaseException) -> str:
 
 
 def execute(tasks: list[Task], workers: int, progress: bool, desc: str, *, timeout: float | None = None,
-            on_result=None) -> list[tuple[dict, dict]]:  # fmt: skip
+            on_result=None, backend: str = "local",
+            ray_address: str | None = None) -> list[tuple[dict, dict]]:  # fmt: skip
     """Run tasks; returns their ``(row, trajectory)`` in task order; ``on_result(task, row, traj)`` is
     called as each one finishes (the run journal).
 
@@ -109,7 +111,9 @@ def execute(tasks: list[Task], workers: int, progress: bool, desc: str, *, timeo
     episode is caught there (outcome ``error``), a worker that dies costs only its own episode
     (retried once on a fresh worker, then reported as an error) and an episode running longer than
     ``timeout`` seconds is ended as an error. An interrupt propagates (after the pool is shut down);
-    everything finished before it has gone through ``on_result``.
+    everything finished before it has gone through ``on_result``. ``backend="ray"`` runs each episode
+    as a Ray task instead (:mod:`~astarlab.evaluation.ray_backend`; ``ray_address`` or a local instance
+    of ``workers`` CPUs), with the same callbacks, error rows and interrupt behaviour.
     """
     results: dict[int, tuple[dict, dict]] = {}
     bar = tqdm(total=len(tasks), desc=desc, disable=not progress, unit="ep", dynamic_ncols=True)
@@ -121,7 +125,13 @@ def execute(tasks: list[Task], workers: int, progress: bool, desc: str, *, timeo
         bar.update(1)
 
     try:
-        if (workers <= 1 and not timeout) or not tasks:
+        if backend == "ray" and tasks:
+            from .ray_backend import run_ray  # on use: imports Ray
+
+            run_ray(tasks, run_task, ray_address, timeout, lambda t, res: done(t, res[1], res[2]),
+                    lambda t, msg: done(t, *_failed(t, msg)),
+                    num_cpus=workers if workers > 1 else None)  # fmt: skip
+        elif (workers <= 1 and not timeout) or not tasks:
             for task in tasks:
                 _, row, traj = run_task(task)
                 done(task, row, traj)
@@ -363,6 +373,8 @@ def run(
     episode_timeout: float | None = None,
     resume: bool = False,
     video: int = 0,
+    backend: str = "local",
+    ray_address: str | None = None,
 ) -> Table:
     """Evaluate ``agents`` on ``episodes`` seeded episodes of ``scenario``; write results to ``out``.
 
@@ -382,12 +394,15 @@ def run(
     finished episodes with the summary marked partial, then propagates. :class:`OutputError` if the
     final files cannot be written (the journal is kept). ``video=N`` also writes an mp4 of each agent's
     first N episodes into ``<out>/videos/<agent>_ep<k>.mp4`` (:mod:`~astarlab.evaluation.video`).
+    ``backend="ray"`` (``ray_address``: a cluster, None: a local instance) runs the episodes as Ray tasks
+    (:mod:`~astarlab.evaluation.ray_backend`).
     """
     specs = [parse_agent(a) for a in ([agents] if isinstance(agents, (str, AgentSpec)) else agents)]
     cfg = scenario_config(scenario, humans, config)
     if out is not False:
         out = Path(_default_out(scenario, suite) if out is None else out)
     video = check_video(video, out)
+    check_backend(backend, ray_address)
     if validate:
         skipped: list | None = [] if skip_unavailable else None
         where = None if out is False else out
@@ -398,7 +413,7 @@ def run(
                 suite=suite, agents=[s.label for s in specs])  # fmt: skip
     tasks = _run_tasks(specs, scenario, episodes, seed, humans, config)
     run_opts = dict(workers=int(workers), progress=progress, timeout=episode_timeout, resume=resume,
-                    video=video)  # fmt: skip
+                    video=video, backend=backend, ray_address=ray_address)  # fmt: skip
     return _run_journaled(tasks, out, cfg, meta, plots, run_opts)
 
 
@@ -423,7 +438,8 @@ def _run_journaled(tasks: list[Task], out, cfg: dict, meta: dict, plots: bool, o
 
     try:
         execute(todo, opts["workers"], opts["progress"], desc=f"{meta['suite'] or meta['scenario']}",
-                timeout=opts["timeout"], on_result=record)  # fmt: skip
+                timeout=opts["timeout"], on_result=record, backend=opts.get("backend", "local"),
+                ray_address=opts.get("ray_address"))  # fmt: skip
     except (KeyboardInterrupt, Interrupted) as exc:
         status = f"partial: {len(results)} of {len(tasks)} episodes (interrupted by {_interrupt_name(exc)})"
         exc.table = _finish(out, results, meta["agents"], cfg, {**meta, "status": status}, plots=False)

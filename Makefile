@@ -19,7 +19,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 $(VENV)/.installed-dev: $(VENV)/.installed
-	$(PIP) install -q -e ".[rl,zoo,video,dev,notebooks]"
+	$(PIP) install -q -e ".[rl,zoo,video,ray,dev,notebooks]"
 	touch $@
 
 install: $(VENV)/.installed

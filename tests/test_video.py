@@ -15,6 +15,7 @@ pytest.importorskip("imageio_ffmpeg", reason="the video extra (pip install astar
 pytest.importorskip("moviepy", reason="the video extra (pip install astarlab[video])")
 
 from astarlab import evaluate  # noqa: E402
+from astarlab.envs.env import AStarLabEnv  # noqa: E402
 from astarlab.evaluation.common import TIMING_COLUMNS, EvaluationError  # noqa: E402
 from astarlab.evaluation.episodes import AgentSpec, episode_seed, make_env, scenario_config  # noqa: E402
 from astarlab.evaluation.output import Staging  # noqa: E402
@@ -82,6 +83,8 @@ def test_evaluate_video_writes_one_mp4_per_agent_and_keeps_the_rows(tmp_path, ca
     with_video = _rows(out)
     steps = with_video[0]["steps"]
     frames = _decode(out / "videos" / "improved_astar_ep0.mp4")
+    with imageio.get_reader(str(out / "videos" / "improved_astar_ep0.mp4"), format="FFMPEG") as reader:
+        assert reader.get_meta_data()["fps"] == AStarLabEnv.metadata["render_fps"] == 10
     assert len(frames) == steps + 1  # after the reset (and first plan), then after every step
     expected, bare = _expected_first_frame(episode_seed(0, 0))
     assert frames[0].shape == expected.shape

@@ -81,8 +81,9 @@ def agent_spec(run: str | Path, algo: str | None = None) -> str:
         raise FileNotFoundError(f"no Zoo model {model} (expected <log>/<algo>/{ENV_ID}_<N>/{ENV_ID}.zip)")
     folder = model.parent
     vn = folder / re.sub(r"_\d+$", "", folder.name) / "vecnormalize.pkl"
-    algo = algo or folder.parent.name
-    spec = f"{algo}:path={model}"
+    algo = (algo or folder.parent.name).lower()
+    # ppo and sac are agent names of their own; every other algorithm runs as the generic sb3 agent
+    spec = f"{algo}:path={model}" if algo in ("ppo", "sac") else f"sb3:path={model},algo={algo}"
     spec += f",vecnormalize={vn}" if vn.is_file() else ",vecnormalize=False"
     if "," in str(model) or "," in str(vn):
         raise ValueError(f"an agent spec cannot hold a path with a comma: {model}")

@@ -56,6 +56,23 @@ def test_train_argv_fills_only_what_is_missing():
     assert zoo.record_video_argv(["--algo", "ppo"]) == ["--algo", "ppo", "--env", "AStarLab-v0"]
 
 
+@pytest.mark.parametrize("algo, name", [("ppo", "ppo"), ("sac", "sac"), ("td3", "sb3"), ("a2c", "sb3")])
+def test_agent_spec_names_an_agent_the_harness_knows(tmp_path, algo, name):
+    from astarlab.agents import AGENT_NAMES
+    from astarlab.evaluation.episodes import parse_agent
+
+    run = tmp_path / algo / f"{ENV_ID}_1"
+    (run / ENV_ID).mkdir(parents=True)
+    (run / f"{ENV_ID}.zip").write_bytes(b"")
+    (run / ENV_ID / "vecnormalize.pkl").write_bytes(b"")
+    spec = parse_agent(zoo.agent_spec(run))
+    assert spec.name == name and spec.name in AGENT_NAMES
+    assert Path(spec.kwargs["path"]) == run / f"{ENV_ID}.zip"
+    assert Path(spec.kwargs["vecnormalize"]) == run / ENV_ID / "vecnormalize.pkl"
+    if name == "sb3":
+        assert spec.kwargs["algo"] == algo
+
+
 def test_cli_errors_name_the_problem(tmp_path, capsys):
     assert zoo.main(["hyperparams", "dqn"]) == 2
     assert "got 'dqn'" in capsys.readouterr().err

@@ -1,14 +1,16 @@
-"""The quick and crowd suites: the default agents on 20 lab episodes with 5 (or 10, unreactive) people."""
+"""The quick and crowd suites: the default agents on 20 lab episodes with 5 (or 10, unreactive) people.
+
+Both are read from their shipped suite files, ``suite_files/quick.yaml`` and ``suite_files/crowd.yaml``
+(:mod:`~astarlab.evaluation.suite_file`); :data:`QUICK` and :data:`CROWD` hold their runs' arguments."""
 
 from __future__ import annotations
 
-from .common import DEFAULT_AGENTS
 from .runner import run
+from .suite_file import builtin_suite
 from .table import Table
 
-QUICK = dict(agents=DEFAULT_AGENTS, scenario="lab", episodes=20, humans=5)
-CROWD = dict(agents=DEFAULT_AGENTS, scenario="lab", episodes=20, humans=10,
-             config={"humans_react_to_robot": False})  # fmt: skip
+QUICK = builtin_suite("quick")
+CROWD = builtin_suite("crowd")
 
 
 def suite_quick(seed: int = 0, workers: int = 2, out=None, **kw) -> Table:

@@ -102,6 +102,9 @@ def test_wheel_holds_the_package_and_its_data(wheel_site):
         "astarlab/agents/hyperparams/ppo.yml",
         "astarlab/agents/hyperparams/sac.yml",
         "astarlab/agents/hyperparams/td3.yml",
+        "astarlab/evaluation/suite_files/quick.yaml",
+        "astarlab/evaluation/suite_files/crowd.yaml",
+        "astarlab/evaluation/suite_files/paper.yaml",
         "astarlab/zoo.py",
         "astarlab/teleop.py",
     ):

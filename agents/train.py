@@ -5,7 +5,7 @@ Usage::
     python -m astarlab.agents.train --algo ppo --timesteps 1500000 --n-envs 2 --seed 0 \\
         --scenario lab --humans 5 --out runs/ppo_lab [--tensorboard] [--eval-freq 50000] \\
         [--eval-episodes 20] [--subgoal | --no-subgoal] [--lookahead 0.5] [--subgoal-margin 0.1] \\
-        [--observation dict|flat]
+        [--observation dict|flat] [--suite-file my_suite.yaml [--run NAME]]
 
 What it does:
 
@@ -79,6 +79,7 @@ from .training_common import (
     ENV_ID,
     EVAL_SEED_BASE,
     HELDOUT_SEED_BASE,
+    apply_suite_file,
     env_factory,
     make_env,
     model_files,
@@ -140,6 +141,8 @@ def _add_run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", default="lab")
     p.add_argument("--humans", type=int, default=5, help="config num_humans for training")
     p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--suite-file", default=None, help="scenario, people, config, seed from this suite file")
+    p.add_argument("--run", default=None, help="--suite-file: the run to train on (if it has several)")
     p.add_argument(
         "--config", action="append", metavar="KEY=VALUE", help="env config override (training+eval)"
     )
@@ -231,6 +234,7 @@ def _add_control_args(p: argparse.ArgumentParser) -> None:
 
 def check_args(args: argparse.Namespace) -> None:
     """The option combinations :func:`main` refuses (``SystemExit`` with the reason)."""
+    apply_suite_file(args)
     if args.timesteps <= 0 and args.eval_only is None:
         raise SystemExit("--timesteps must be positive")
     if args.n_envs <= 0:
@@ -270,6 +274,7 @@ def env_configs(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any
     train_config: dict[str, Any] = {"scenario": args.scenario, "num_humans": args.humans}
     if getattr(args, "observation", None) == "flat":
         train_config["observation"] = "flat"
+    train_config.update(getattr(args, "file_config", None) or {})
     train_config.update(parse_config_items(args.config))
     eval_config = dict(train_config)
     if args.eval_scenario is not None:

@@ -55,6 +55,38 @@ def parse_config_items(items: list[str] | None) -> dict[str, Any]:
     return out
 
 
+def apply_suite_file(args) -> None:
+    """``--suite-file F [--run NAME]``: the training scenario, people, env config and seed from the suite
+    file's run (:mod:`astarlab.envs.suite_file`; its agents and episodes are not used). They replace
+    ``--scenario``, ``--humans`` and ``--seed``; ``--config`` still applies on top (``args.file_config``
+    holds the file's config). ``SystemExit`` naming every error of the file, or the runs to choose from."""
+    args.file_config = {}
+    if getattr(args, "suite_file", None) is None:
+        if getattr(args, "run", None) is not None:
+            raise SystemExit("--run needs --suite-file FILE.yaml")
+        return
+    from astarlab.envs.suite_file import SuiteFileError, read_suite_file, select_run
+
+    try:
+        spec = read_suite_file(args.suite_file, require=())
+        runs = select_run(spec, args.run)
+    except SuiteFileError as exc:
+        raise SystemExit(f"--suite-file {args.suite_file}:\n" + "\n".join(exc.errors)) from None
+    if spec.protocol is not None or len(runs) != 1:
+        names = ", ".join(r.name for r in spec.runs) or f"none (protocol {spec.protocol})"
+        raise SystemExit(f"--suite-file {args.suite_file}: training needs one run (one scenario and one "
+                         f"seed; pick it with --run NAME); runs: {names}")  # fmt: skip
+    (run,) = runs
+    args.scenario, args.humans, args.seed = run.scenario, run.humans, run.seed
+    args.file_config = dict(run.config or {})
+    layout = args.file_config.get("observation")
+    if layout is not None and args.observation not in (None, layout):
+        raise SystemExit(
+            f"--observation {args.observation} contradicts the suite file's observation: {layout}"
+        )
+    args.observation = args.observation or layout
+
+
 def net_arch(text: str) -> list[int]:
     try:
         sizes = [int(s) for s in text.split(",") if s.strip()]

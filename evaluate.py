@@ -5,6 +5,7 @@ Run it as ``python evaluate.py``, ``python -m astarlab.evaluate`` or ``astarlab-
     astarlab-evaluate --suite quick --workers 2          # 5 agents x 20 lab episodes, 5 people
     astarlab-evaluate --agents improved_astar apf --scenario crossing --episodes 10 --seed 3
     astarlab-evaluate --suite paper                      # results/paper/TABLES.md + figures
+    astarlab-evaluate --suite-file my_suite.yaml [--run NAME] [--validate]   # runs written as YAML
 
 or from Python (notebooks)::
 
@@ -109,7 +110,8 @@ This module is the front door and the command line; the harness itself is the pa
 :mod:`astarlab.evaluation` -- ``metrics`` (the definitions above), ``stats`` (intervals, the summary),
 ``episodes`` (agent specs, environments, one episode), ``runner`` (validation, warm-up, :func:`run`),
 ``pool`` (the fault-tolerant worker pool), ``journal`` (``episodes.jsonl``, resume), ``output`` (staged
-writes), ``report`` (files, plots), ``suites`` (quick, crowd), ``paper`` (published numbers,
+writes), ``report`` (files, plots), ``suites`` (quick, crowd), ``suite_file`` (suite files; the built-in
+suites are ``evaluation/suite_files/*.yaml``), ``paper`` (published numbers,
 Tables 1-3) and ``paper_suite`` (:func:`suite_paper`, ``TABLES.md``). Every name is re-exported here.
 """
 
@@ -187,6 +189,13 @@ from astarlab.evaluation.stats import bootstrap_ci as bootstrap_ci
 from astarlab.evaluation.stats import mean_ci as mean_ci
 from astarlab.evaluation.stats import summarize as summarize
 from astarlab.evaluation.stats import wilson_ci as wilson_ci
+from astarlab.evaluation.suite_file import (
+    SuiteFileError,
+    load_suite_file,
+    paper_arguments,
+    run_arguments,
+    select_run,
+)
 from astarlab.evaluation.suites import CROWD, QUICK
 from astarlab.evaluation.suites import suite_crowd as suite_crowd
 from astarlab.evaluation.suites import suite_quick as suite_quick
@@ -296,11 +305,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--scenario", default=None, help="lab | random | crossing | ros:<map.yaml> (default lab)")
     p.add_argument("--episodes", type=_positive_int, default=None, help="episodes per agent (default 20)")
-    p.add_argument("--seed", type=int, default=0, help="run seed; episode i uses episode_seed(seed, i)")
+    p.add_argument(
+        "--seed", type=int, default=None, help="run seed; episode i uses episode_seed(seed, i) (default 0)"
+    )
     p.add_argument("--humans", type=_nonneg_int, default=None, help="number of people (default 5)")
     p.add_argument(
-        "--workers", type=_positive_int, default=1, help="process pool size (results do not depend on it)"
-    )
+        "--workers", type=_positive_int, default=None,
+        help="process pool size (default 1; results do not depend on it)",
+    )  # fmt: skip
     p.add_argument(
         "--backend", choices=("local", "ray"), default="local",
         help="local: this machine's process pool (default); ray: each episode a Ray task (astarlab[ray])",
@@ -312,11 +324,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output folder (default results/<suite or scenario>)")
     p.add_argument("--suite", choices=SUITES, default=None, help="quick | paper | crowd")
     p.add_argument(
+        "--suite-file", default=None, metavar="FILE.yaml",
+        help="run the suite file's runs (agents, scenarios, people, episodes, seeds, config, out)",
+    )  # fmt: skip
+    p.add_argument("--run", default=None, metavar="NAME", help="--suite-file: only the run NAME")
+    p.add_argument(
+        "--validate", action="store_true", help="--suite-file: only check the file (every error, its line)"
+    )  # fmt: skip
+    p.add_argument(
         "--resume", action="store_true",
         help="keep the episodes already in <out>/episodes.jsonl (same arguments required) and run the rest",
     )  # fmt: skip
     p.add_argument(
-        "--episode-timeout", type=_timeout, default=DEFAULT_EPISODE_TIMEOUT, metavar="SECONDS",
+        "--episode-timeout", type=_timeout, default=None, metavar="SECONDS",
         help=f"end an episode running longer as an error (default {DEFAULT_EPISODE_TIMEOUT:g}; 0: no limit)",
     )  # fmt: skip
     p.add_argument(
@@ -330,7 +350,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p  # fmt: skip
 
 
-def _main_paper(args) -> list[dict]:
+def _main_paper(args, params: dict | None = None) -> list[dict]:
     fixed = [f"--{k}" for k in ("agents", "scenario", "episodes", "humans") if getattr(args, k) is not None]
     if args.resume:
         fixed.append("--resume")
@@ -341,10 +361,11 @@ def _main_paper(args) -> list[dict]:
     if fixed:
         raise EvaluationError(f"--suite paper fixes its agents, scenarios and runs; drop {' '.join(fixed)}")
     t0 = time.perf_counter()
+    paper = paper_arguments(params, seed=args.seed, quick=args.paper_quick,
+                            person_ignores_robot=args.person_ignores_robot)  # the suite file's parameters
     res = suite_paper(
-        seed=args.seed, workers=args.workers, out=args.out, quick=args.paper_quick,
-        progress=not args.no_progress, person_reacts=not args.person_ignores_robot,
-        episode_timeout=args.episode_timeout or None,
+        workers=args.workers, out=args.out, progress=not args.no_progress,
+        episode_timeout=args.episode_timeout or None, **paper,
     )  # fmt: skip
     print(res["markdown"])
     print(f"\nwrote {res['out']}/TABLES.md and figures in {time.perf_counter() - t0:.0f} s")
@@ -363,6 +384,50 @@ def _main_run(args) -> Table:
                skip_unavailable=bool(args.suite) and not args.agents,
                episode_timeout=args.episode_timeout or None, resume=args.resume,
                video=args.video, backend=args.backend, ray_address=args.ray_address)  # fmt: skip
+
+
+def _main_suite_file(args, prog: str) -> int:
+    """``--suite-file``: check the file (every error with its line on stderr, exit 2; ``--validate`` stops
+    there with "ok"), then run its runs (or its paper protocol) one after the other."""
+    given = ("agents", "scenario", "episodes", "humans", "suite")
+    fixed = [f"--{k}" for k in given if getattr(args, k) is not None]
+    if fixed or args.suite_file is None:
+        raise EvaluationError(f"drop {' '.join(fixed)}: the suite file fixes them" if fixed
+                              else "--validate and --run need --suite-file FILE.yaml")  # fmt: skip
+    try:
+        spec = load_suite_file(args.suite_file)
+        runs = select_run(spec, args.run) if spec.protocol is None else []
+    except SuiteFileError as exc:
+        print("\n".join(exc.errors), file=sys.stderr)
+        print(f"{prog}: {len(exc.errors)} error(s) in {args.suite_file}", file=sys.stderr)
+        return 2
+    if args.validate:
+        what = f"protocol {spec.protocol}" if spec.protocol else f"{len(runs)} run(s): " + ", ".join(
+            r.name for r in runs
+        )
+        print(f"ok: {args.suite_file}: {what}")
+        return 0
+    if spec.protocol == "paper":
+        return _report_errors(prog, _main_paper(_with_defaults(args), spec.protocol_params))
+    rows = []
+    for r in runs:
+        t0 = time.perf_counter()
+        kw = run_arguments(spec, r, out=args.out, workers=args.workers, seed=args.seed,
+                           episode_timeout=args.episode_timeout)  # fmt: skip
+        table = run(**kw, progress=not args.no_progress, plots=not args.no_plots, resume=args.resume)
+        print(f"## {r.name}\n")
+        _print_run(table, t0)
+        rows += table.episodes
+    return _report_errors(prog, rows)
+
+
+def _with_defaults(args):
+    """``args`` with the defaults of ``--seed`` (0), ``--workers`` (1), ``--episode-timeout`` (600 s),
+    which stay None until here so that a suite file's values apply unless the option is given."""
+    args.seed = 0 if args.seed is None else args.seed
+    args.workers = args.workers or 1
+    args.episode_timeout = DEFAULT_EPISODE_TIMEOUT if args.episode_timeout is None else args.episode_timeout
+    return args
 
 
 def _print_run(table: Table, t0: float) -> None:
@@ -408,6 +473,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError:  # not the main thread: leave SIGTERM alone
         previous = None
     try:
+        if args.suite_file is not None or args.validate or args.run is not None:
+            return _main_suite_file(args, prog)
+        args = _with_defaults(args)
         if args.suite == "paper" or args.paper_quick:
             return _report_errors(prog, _main_paper(args))
         t0 = time.perf_counter()

@@ -234,6 +234,83 @@ def los_corner_safe_clear(clr, W, r0, c0, r1, c1):
     return True
 
 
+_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
+@njit(inline="always")
+def _span_free(bb, li, a, b):
+    """Whether bits ``a..b`` (``a <= b``) of line ``li`` of the packed bitsets ``bb`` are all 0 (free)."""
+    wa = a >> 6
+    wb = b >> 6
+    lo = np.uint64(a & 63)
+    if wa == wb:
+        return (bb[li, wa] & ((_ALL >> np.uint64(63 - (b - a))) << lo)) == 0
+    if bb[li, wa] & (_ALL << lo):
+        return False
+    for k in range(wa + 1, wb):
+        if bb[li, k]:
+            return False
+    return (bb[li, wb] & (_ALL >> np.uint64(63 - (b & 63)))) == 0
+
+
+@njit(inline="always")
+def _runs_free(bb, l0, sl, p0, sp, nmaj, nmin):
+    """The cells of :func:`los_corner_safe`'s walk, checked one run at a time: the walk advances
+    ``nmaj`` steps along the lines of ``bb`` (rows of ``rb`` or columns of ``cb``) and ``nmin``
+    (``<= nmaj``) across them; line ``l0 + sl * i`` is met at positions ``p0 + sp * [lo_i, hi_i]``.
+
+    With ``den = 2 * nmin``, the walk leaves line ``i`` after the major step ``e_i``, the smallest
+    ``e`` with ``(2e + 1) * nmin >= (2i + 1) * nmaj`` (``e_i = ((2i + 1) * nmaj + nmin - 1) // den``,
+    kept as quotient and remainder); equality (remainder ``den - 1``) is an exact corner, where the
+    walk also checks the cell one further on the same line (``hi_i = e_i + 1``), else ``hi_i = e_i``;
+    the next line is entered at ``lo_{i+1} = e_i`` (the corner's other side cell, or the cell the
+    minor step lands on). The last line runs to ``nmaj``."""
+    if nmin == 0:
+        a = p0
+        b = p0 + sp * nmaj
+        return _span_free(bb, l0, min(a, b), max(a, b))
+    den = 2 * nmin
+    num = nmaj + nmin - 1
+    e = num // den
+    rem = num - e * den
+    q = (2 * nmaj) // den
+    r = 2 * nmaj - q * den
+    lo = 0
+    for i in range(nmin):
+        hi = e + 1 if rem == den - 1 else e
+        a = p0 + sp * lo
+        b = p0 + sp * hi
+        if not _span_free(bb, l0 + sl * i, min(a, b), max(a, b)):
+            return False
+        lo = e
+        e += q
+        rem += r
+        if rem >= den:
+            rem -= den
+            e += 1
+    a = p0 + sp * lo
+    b = p0 + sp * nmaj
+    return _span_free(bb, l0 + sl * nmin, min(a, b), max(a, b))
+
+
+@njit(cache=True)
+def los_corner_safe_bits(rb, cb, r0, c0, r1, c1):
+    """:func:`los_corner_safe` (the same answer for every segment) on the packed blocked-cell bitsets of
+    jump point search (``rb[r + 1]`` row ``r``, ``cb[c + 1]`` column ``c``, see ``build_bitsets``): the
+    cells the walk visits on one row (a mostly horizontal segment) or one column (a mostly vertical one)
+    form a run, tested with a few 64-bit masks, so a segment costs one step per row (column) it crosses
+    instead of one per cell."""
+    dx = c1 - c0
+    dy = r1 - r0
+    sx = 1 if dx >= 0 else -1
+    sy = 1 if dy >= 0 else -1
+    nx = abs(dx)
+    ny = abs(dy)
+    if nx >= ny:
+        return _runs_free(rb, r0 + 1, sy, c0, sx, nx, ny)
+    return _runs_free(cb, c0 + 1, sx, r0, sy, ny, nx)
+
+
 @njit(cache=True)
 def los(occ, W, r0, c0, r1, c1, mode):
     if mode == LOS_BRESENHAM:

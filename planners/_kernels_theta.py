@@ -1,6 +1,7 @@
 """Theta* (Nash et al. 2007), compiled (private).
 
-See :mod:`._kernels_heap` for the shared conventions and the note on numba's cache.
+See :mod:`._kernels_heap` for the shared conventions (state layout, the int64 order keys) and the note
+on numba's cache.
 """
 
 from __future__ import annotations
@@ -19,23 +20,39 @@ from ._kernels_heap import (
     STATUS_FOUND,
     STATUS_HEAP_FULL,
     STATUS_NOT_FOUND,
-    pop2,
-    push2,
+    heap_pop,
+    heap_push,
 )
-from ._kernels_los import los_bresenham, los_corner_safe_clear
+from ._kernels_los import los_bresenham, los_corner_safe_bits, los_corner_safe_clear
 
 
 # ------------------------------------------------------------------ Theta*
 @njit(inline="always")
-def _sees(occ, clr, W, r0, c0, r1, c1, los_mode):
-    if los_mode == LOS_BRESENHAM:
-        return los_bresenham(occ, W, r0, c0, r1, c1)
-    return los_corner_safe_clear(clr, W, r0, c0, r1, c1)
+def _order_key(gv, f, kp):
+    """The int64 heap key of ``(f, g)``: ``f`` rounded to ``1 / fscale`` in the high bits, then the
+    inverted coarse ``g`` (the larger ``g`` first) -- weighted A*'s key (see :mod:`._kernels_heap`);
+    ``kp = (fscale, tb, tmask, tscale)``."""
+    tmask = kp[2]
+    t = np.int64(gv * kp[3])
+    if t > tmask:
+        t = tmask
+    return (np.int64(f * kp[0] + 0.5) << kp[1]) | (tmask - t)
 
 
 @njit(inline="always")
-def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, clr, W, los_mode, g, sp, opk, clk, gr, gc,
-                 weight, hf, hg, hn, size):
+def _sees(occ, clr, rb, cb, W, r0, c0, r1, c1, los_mode):
+    """The line of sight ``los_mode``; corner-safe: from a cell more than 3 cells from every obstacle the
+    clearance walk (it jumps through the free square), else the row/column runs on the bitsets."""
+    if los_mode == LOS_BRESENHAM:
+        return los_bresenham(occ, W, r0, c0, r1, c1)
+    if clr[r0 * W + c0] > 3:
+        return los_corner_safe_clear(clr, W, r0, c0, r1, c1)
+    return los_corner_safe_bits(rb, cb, r0, c0, r1, c1)
+
+
+@njit(inline="always")
+def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp, opk, clk, gr,
+                 gc, weight, kp, hk, hn, size):
     st = sp[nb] & HIGH
     if st == clk:
         return size
@@ -45,7 +62,7 @@ def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, clr, W, los_mode, g
     ng2 = g[pp] + math.sqrt(dr * dr + dc * dc)  # path 2 (any-angle): straight from the parent of cur
     if st == opk and ng1 + G_EPS >= g[nb] and ng2 + G_EPS >= g[nb]:
         return size  # neither path improves nb, whatever the line of sight says: skip the check
-    if pp != cur and _sees(occ, clr, W, pr, pc, nr, nc, los_mode):
+    if pp != cur and _sees(occ, clr, rb, cb, W, pr, pc, nr, nc, los_mode):
         ng = ng2
         par = pp
     else:
@@ -57,11 +74,13 @@ def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, clr, W, los_mode, g
     sp[nb] = opk | par
     er = nr - gr
     ec = nc - gc
-    return push2(hf, hg, hn, size, ng + weight * math.sqrt(er * er + ec * ec), ng, nb)
+    f = ng + weight * math.sqrt(er * er + ec * ec)
+    return heap_push(hk, hn, size, _order_key(ng, f, kp), nb)
 
 
 @njit(inline="always")
-def _expand_theta(occ, clr, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf, hg, hn, size):
+def _expand_theta(occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, kp, hk, hn,
+                  size):
     """Relax the eight neighbours of the closed node ``cur`` (stamp and parent ``v``), no corner cutting."""
     gcur = g[cur]
     r = cur // W
@@ -74,54 +93,57 @@ def _expand_theta(occ, clr, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, wei
     rt = c + 1 < W and occ[cur + 1] == 0
     lt = c > 0 and occ[cur - 1] == 0
     if up:
-        size = _relax_theta(cur + W, r + 1, c, cur, gcur, 1.0, pp, pr, pc, occ, clr, W, los_mode, g, sp,
-                            opk, clk, gr, gc, weight, hf, hg, hn, size)
+        size = _relax_theta(cur + W, r + 1, c, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
+                            sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
     if dn:
-        size = _relax_theta(cur - W, r - 1, c, cur, gcur, 1.0, pp, pr, pc, occ, clr, W, los_mode, g, sp,
-                            opk, clk, gr, gc, weight, hf, hg, hn, size)
+        size = _relax_theta(cur - W, r - 1, c, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
+                            sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
     if rt:
-        size = _relax_theta(cur + 1, r, c + 1, cur, gcur, 1.0, pp, pr, pc, occ, clr, W, los_mode, g, sp,
-                            opk, clk, gr, gc, weight, hf, hg, hn, size)
+        size = _relax_theta(cur + 1, r, c + 1, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
+                            sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
     if lt:
-        size = _relax_theta(cur - 1, r, c - 1, cur, gcur, 1.0, pp, pr, pc, occ, clr, W, los_mode, g, sp,
-                            opk, clk, gr, gc, weight, hf, hg, hn, size)
+        size = _relax_theta(cur - 1, r, c - 1, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
+                            sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
     if up and rt and occ[cur + W + 1] == 0:
-        size = _relax_theta(cur + W + 1, r + 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
+        size = _relax_theta(cur + W + 1, r + 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
+                            los_mode, g, sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
     if up and lt and occ[cur + W - 1] == 0:
-        size = _relax_theta(cur + W - 1, r + 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
+        size = _relax_theta(cur + W - 1, r + 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
+                            los_mode, g, sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
     if dn and rt and occ[cur - W + 1] == 0:
-        size = _relax_theta(cur - W + 1, r - 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
+        size = _relax_theta(cur - W + 1, r - 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
+                            los_mode, g, sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
     if dn and lt and occ[cur - W - 1] == 0:
-        size = _relax_theta(cur - W - 1, r - 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, hf, hg, hn, size)
+        size = _relax_theta(cur - W - 1, r - 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
+                            los_mode, g, sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
     return size
 
 
 @njit(cache=True, _nrt=False)
-def theta_star_kernel(occ, clr, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hg, hn):
+def theta_star_kernel(occ, clr, rb, cb, H, W, start, goal, weight, los_mode, g, sp, gen, hk, hn, fscale, tb,
+                      tscale):
     """Theta* (Nash et al. 2007) on the 8-connected grid without corner cutting, with the
-    line of sight ``los_mode``. Same return layout as :func:`astar_kernel` (full-precision
-    ``f`` keys here: Theta* costs are sums of arbitrary square roots); the waypoints are the
+    line of sight ``los_mode`` (corner-safe: ``clr`` the clearance map, ``rb``/``cb`` the bitsets).
+    Same return layout as :func:`astar_kernel`; the open list is the binary heap with the int64 order
+    keys of weighted A* (``f`` to ``1 / fscale``, then the larger ``g``); the waypoints are the
     parent chain, read by :func:`extract_path`."""
     opk = np.int64(2 * gen) << 32
     clk = np.int64(2 * gen + 1) << 32
-    cap = hf.shape[0]
+    tmask = (np.int64(1) << tb) - 1
+    kp = (fscale, np.int64(tb), tmask, tscale)
+    cap = min(hk.shape[0], hn.shape[0])
     gr = goal // W
     gc = goal - gr * W
     g[start] = 0.0
     sp[start] = opk | start
-    sr = start // W
-    sc = start - sr * W
-    h0 = weight * math.sqrt((sr - gr) ** 2 + (sc - gc) ** 2)
-    size = push2(hf, hg, hn, 0, h0, 0.0, start)
+    hk[0] = 0
+    hn[0] = start
+    size = 1
     expansions = 0
     status = STATUS_NOT_FOUND
     while size > 0:
         cur = np.int64(hn[0])
-        size = pop2(hf, hg, hn, size)
+        size = heap_pop(hk, hn, size)
         v = sp[cur]
         if (v & HIGH) == clk:
             continue
@@ -133,9 +155,8 @@ def theta_star_kernel(occ, clr, H, W, start, goal, weight, los_mode, g, sp, gen,
         if size + 8 > cap:
             status = STATUS_HEAP_FULL
             break
-        size = _expand_theta(occ, clr, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf, hg, hn,
-                             size)
+        size = _expand_theta(occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, kp,
+                             hk, hn, size)
     if status == STATUS_FOUND:
         return status, g[goal], expansions
     return status, np.inf, expansions
-

@@ -97,7 +97,7 @@ class PlanResult:
 class _Workspace:
     """Search buffers for grids of ``n`` cells, reused across calls (see ``_kernels_heap``)."""
 
-    __slots__ = ("n", "g", "sp", "kk", "hk", "hn", "bx", "heads", "hf", "hg", "gen", "dirs")
+    __slots__ = ("n", "g", "sp", "kk", "hk", "hn", "bx", "heads", "gen", "dirs")
 
     def __init__(self, n: int) -> None:
         self.n = n
@@ -109,8 +109,6 @@ class _Workspace:
         self.hn = np.empty(cap, np.int32)
         self.bx = np.empty(cap, np.int32)  # A* bucket queue: entry links (entry nodes in hn)
         self.heads = np.empty(KS.N_BUCKETS, np.int32)  # ... and bucket tops
-        self.hf = np.empty(0, np.float64)  # Theta* heap, allocated on first use
-        self.hg = np.empty(0, np.float64)
         self.gen = 0
         self.dirs = np.empty((8, 2), np.int64)  # jump point search scratch
 
@@ -122,7 +120,7 @@ class _Workspace:
         return self.gen
 
     def grow_heap(self) -> None:
-        """Double the smallest of the A* pools; never shrink one (Theta* sizes ``hn`` with ``hf``)."""
+        """Double the smallest of the heap/bucket pools (A*, jump point search, Theta*); never shrink one."""
         cap = 2 * min(self.hk.shape[0], self.hn.shape[0], self.bx.shape[0])
         if self.hk.shape[0] < cap:
             self.hk = np.empty(cap, np.int64)
@@ -130,17 +128,6 @@ class _Workspace:
             self.hn = np.empty(cap, np.int32)
         if self.bx.shape[0] < cap:
             self.bx = np.empty(cap, np.int32)
-
-    def theta_heap(self, grow: bool = False):
-        cap = self.hf.shape[0]
-        if cap == 0 or grow:
-            cap = max(2 * cap, min(self.n + 16, 1 << 16))
-            self.hf = np.empty(cap, np.float64)
-            self.hg = np.empty(cap, np.float64)
-            if self.hn.shape[0] < cap:
-                self.hn = np.empty(cap, np.int32)
-                self.hk = np.empty(cap, np.int64)
-        return self.hf, self.hg, self.hn
 
 
 _WORKSPACES: OrderedDict[int, _Workspace] = OrderedDict()
@@ -424,11 +411,14 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
     corner-safe check and ``weight <= 1`` the length never exceeds the optimal 8-connected
     length. Errors and the no-path result are as for :func:`astar`.
 
-    This is basic Theta* (a line of sight per relaxed neighbour), made faster without changing
-    a single result: the check is skipped when neither the any-angle nor the grid-edge cost
-    would improve the neighbour, and the corner-safe check walks the grid's clearance map
-    (chessboard distance to the nearest obstacle, built once per grid and cached like jump point
-    search's bitsets), jumping through open space instead of stepping cell by cell.
+    This is basic Theta* (a line of sight per relaxed neighbour), made faster: the check is
+    skipped when neither the any-angle nor the grid-edge cost would improve the neighbour; the
+    corner-safe check starting more than 3 cells from every obstacle walks the grid's clearance map
+    (chessboard distance to the nearest obstacle), jumping through open space, and otherwise tests
+    the cells it crosses one row (or column) run at a time on jump point search's bitsets (both
+    built once per grid and cached), each giving exactly the plain walk's answer. The open list is
+    weighted A*'s binary heap with int64 keys (``f`` rounded to 2**-20 cells, ties to the larger
+    ``g``), so ``f`` values closer than that count as equal.
     """
     check_grid(grid)
     sr, sc = check_cell(grid, start, "start")
@@ -440,16 +430,20 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
     occ = flat_occupancy(grid)
     ox, oy = grid.origin
     res = grid.resolution
-    grow = False
     s_node, g_node = sr * wd + sc, gr * wd + gc
-    clr = _clearance(grid, occ) if m == KH.LOS_CORNER_SAFE else np.zeros(1, np.uint16)
+    if m == KH.LOS_CORNER_SAFE:
+        clr = _clearance(grid, occ)
+        rb, cb = _bitsets(grid, occ)
+    else:
+        clr, rb, cb = np.zeros(1, np.uint16), np.zeros((1, 1), np.uint64), np.zeros((1, 1), np.uint64)
+    fscale, tb, tscale = _key_params(h * wd, h, wd, w)
     while True:
-        hf, hg, hn = ws.theta_heap(grow)
         status, length, exp = KT.theta_star_kernel(
-            occ, clr, h, wd, s_node, g_node, w, m, ws.g, ws.sp, ws.next_gen(), hf, hg, hn)
+            occ, clr, rb, cb, h, wd, s_node, g_node, w, m, ws.g, ws.sp, ws.next_gen(), ws.hk, ws.hn,
+            fscale, tb, tscale)
         if status != KH.STATUS_HEAP_FULL:
             break
-        grow = True
+        ws.grow_heap()
     cells, pts = _path(status, ws, s_node, g_node, wd, ox, oy, res)
     return PlanResult(status == KH.STATUS_FOUND, cells, pts, float(length) * res, int(exp), [], "theta_star")
 

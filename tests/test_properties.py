@@ -462,3 +462,39 @@ def test_clearance_line_of_sight_equals_the_plain_walk_and_the_exact_reference()
                 assert fast == exact_clear(occ, (r0, c0), (r1, c1))
             checked += 1
     assert checked == 24000 and jumped > 3000  # the jumps are exercised, not only the single steps
+
+
+def test_bitset_line_of_sight_equals_the_plain_walk():
+    """Theta*'s run-by-run line of sight on the bitsets gives the plain corner-safe walk's answer on
+    every segment: random segments in all octants on random grids up to 200 cells a side (rows and
+    columns spanning several 64-bit words), segments along the borders, of length 0 and 1, and the
+    exact rational reference's on a sample."""
+    from astarlab.planners import _kernels_jps as KJ
+
+    rng = np.random.default_rng(23)
+    checked, blocked, octants = 0, 0, set()
+    for trial in range(80):
+        h, w = (int(v) for v in rng.integers(1, 200, size=2))
+        occ = rooms_grid(rng, h, w) if trial % 2 else rng.random((h, w)) < [0.01, 0.05, 0.2, 0.4][trial % 4]
+        flat = occ.ravel().view(np.uint8)
+        rb, cb = KJ.build_bitsets(flat, h, w)
+        n = 400
+        r0, r1 = rng.integers(0, h, n), rng.integers(0, h, n)
+        c0, c1 = rng.integers(0, w, n), rng.integers(0, w, n)
+        k = n // 8  # along the borders, then length 0, then length 1
+        r0[:k], r1[:k] = 0, np.where(rng.random(k) < 0.5, 0, h - 1)
+        c0[k:2 * k], c1[k:2 * k] = w - 1, np.where(rng.random(k) < 0.5, w - 1, 0)
+        r1[2 * k:3 * k], c1[2 * k:3 * k] = r0[2 * k:3 * k], c0[2 * k:3 * k]
+        r1[3 * k:4 * k] = np.clip(r0[3 * k:4 * k] + rng.integers(-1, 2, k), 0, h - 1)
+        c1[3 * k:4 * k] = np.clip(c0[3 * k:4 * k] + rng.integers(-1, 2, k), 0, w - 1)
+        for i in range(n):
+            a, b = (int(r0[i]), int(c0[i])), (int(r1[i]), int(c1[i]))
+            fast = KL.los_corner_safe_bits(rb, cb, a[0], a[1], b[0], b[1])
+            assert fast == KL.los_corner_safe(flat, w, a[0], a[1], b[0], b[1]), (trial, h, w, a, b)
+            if i % 40 == 0:
+                assert fast == exact_clear(occ, a, b)
+            dr, dc = b[0] - a[0], b[1] - a[1]
+            octants.add((dr > 0, dc > 0, abs(dr) > abs(dc)))
+            blocked += not fast
+            checked += 1
+    assert checked == 32000 and len(octants) == 8 and 3000 < blocked < checked - 3000

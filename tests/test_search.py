@@ -135,63 +135,61 @@ def test_buffers_reused_across_grids_and_heap_growth():
         ws.bx = np.empty(16, np.int32)
 
     shrink()
-    ws.hf = np.empty(16)
-    ws.hg = np.empty(16)
     again = astar(big, (0, 0), (59, 59), weight=0.0)
     assert ws.hk.shape[0] > 16 and again.length == ref.length and np.array_equal(again.cells, ref.cells)
     shrink()
     w_again = astar(big, (0, 0), (59, 59), weight=2.0)
     assert ws.hk.shape[0] > 16 and np.array_equal(w_again.cells, w_ref.cells)
+    shrink()  # Theta* shares the heap pools (hk, hn) with weighted A*
     th = theta_star(big, (0, 0), (59, 59))
-    assert th.length == th_ref.length
-    # Theta* sizes its heap (hf, hg) and the shared node array hn together; an A* retry that grows its
-    # smaller entry-link pool must not shrink hn under Theta*'s heap
-    ws.hf, ws.hg = np.empty(4096), np.empty(4096)
-    ws.hk, ws.hn = np.empty(4096, np.int64), np.empty(4096, np.int32)
-    ws.bx = np.empty(16, np.int32)
-    again = astar(big, (0, 0), (59, 59), weight=0.0)
-    assert again.length == ref.length and ws.bx.shape[0] > 16 and ws.hn.shape[0] >= ws.hf.shape[0]
-    assert theta_star(big, (0, 0), (59, 59)).length == th_ref.length
+    assert ws.hk.shape[0] > 16 and th.length == th_ref.length and np.array_equal(th.cells, th_ref.cells)
 
 
 # ------------------------------------------------- Theta* against a transcription
-def _push(heap, f, g, node):
-    """The kernels' two-key binary heap (smaller f first, then larger g), transcribed: same ties."""
+def _push(heap, key, node):
+    """The kernels' int64-key binary heap (``heap_push``), transcribed: same ties."""
     heap.append(None)
     i = len(heap) - 1
     while i > 0:
         p = (i - 1) >> 1
-        pf, pg, _ = heap[p]
-        if pf < f or (pf == f and pg >= g):
+        if heap[p][0] <= key:
             break
         heap[i] = heap[p]
         i = p
-    heap[i] = (f, g, node)
+    heap[i] = (key, node)
 
 
 def _pop(heap):
+    """``heap_pop`` transcribed: the root's node."""
     top, last = heap[0], heap.pop()
     size = len(heap)
     if size:
-        f, g, _ = last
-        i = 0
-        while 2 * i + 1 < size:
+        key, i = last[0], 0
+        while i < size >> 1:
             c = 2 * i + 1
-            if c + 1 < size and (heap[c + 1][0] < heap[c][0] or
-                                 (heap[c + 1][0] == heap[c][0] and heap[c + 1][1] > heap[c][1])):
+            if c + 1 < size and heap[c + 1][0] < heap[c][0]:
                 c += 1
-            if f < heap[c][0] or (f == heap[c][0] and g >= heap[c][1]):
+            if key <= heap[c][0]:
                 break
             heap[i] = heap[c]
             i = c
         heap[i] = last
-    return top[2]
+    return top[1]
+
+
+def _order_key(grid, gv, f):
+    """Weighted A*'s int64 order key of ``(f, g)`` (``search._key_params``), computed by hand: ``f`` rounded
+    to ``1 / fscale`` in the high bits, the inverted coarse ``g`` in the low ``tb`` bits."""
+    h, w = grid.occupied.shape
+    fscale, tb, tscale = S._key_params(h * w, h, w, 1.0)
+    tmask = (1 << tb) - 1
+    return (int(f * fscale + 0.5) << tb) | (tmask - min(int(gv * tscale), tmask))
 
 
 def reference_theta_star(grid, start, goal, los_mode):
-    """Basic Theta* as the kernel did it before its speed-ups: a line of sight check (the plain walk of
-    :func:`line_of_sight`) for every relaxed neighbour, in the kernel's neighbour order and float
-    operations. Returns ``(cells, length in cells, expansions)``."""
+    """Basic Theta*: a line of sight check (the plain walk of :func:`line_of_sight`) for every relaxed
+    neighbour, in the kernel's neighbour order, float operations and heap keys (weighted A*'s int64
+    ``(f, g)`` key). Returns ``(cells, length in cells, expansions)``."""
     occ = grid.occupied
     h, w = occ.shape
     flat, mode = occ.ravel().view(np.uint8), S.LOS_MODES[los_mode]
@@ -200,7 +198,7 @@ def reference_theta_star(grid, start, goal, los_mode):
     def hdist(n):
         return math.sqrt((n[0] - goal[0]) ** 2 + (n[1] - goal[1]) ** 2)
 
-    _push(heap, hdist(start), 0.0, start)
+    _push(heap, 0, start)
     expansions = 0
     while heap:
         cur = _pop(heap)
@@ -230,14 +228,14 @@ def reference_theta_star(grid, start, goal, los_mode):
             if nb in g and ng + 1e-9 >= g[nb]:
                 continue
             g[nb], parent[nb] = ng, par
-            _push(heap, ng + hdist(nb), ng, nb)
+            _push(heap, _order_key(grid, ng, ng + hdist(nb)), nb)
     return np.empty((0, 2), np.int64), math.inf, expansions
 
 
 @pytest.mark.parametrize("los_mode", ["corner_safe", "bresenham"])
 def test_theta_star_equals_the_basic_transcription(los_mode):
     """The compiled Theta* (line of sight skipped where neither path could improve the neighbour, the
-    clearance-map jumps) returns exactly basic Theta*'s path, length and expansion count."""
+    clearance-map jumps, the bitset runs) returns exactly basic Theta*'s path, length and expansion count."""
     rng = np.random.default_rng(5)
     found = 0
     for trial in range(24):

@@ -290,6 +290,10 @@ def env_configs(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any
 # --------------------------------------------------------------------------- main
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if "--seeds" in argv:  # several seeds, locally or as Ray tasks (agents/train_seeds.py)
+        from .train_seeds import main as train_seeds
+
+        return train_seeds(argv)
     args = build_parser().parse_args(argv)
     check_args(args)
 

@@ -288,12 +288,17 @@ def env_configs(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any
 
 
 # --------------------------------------------------------------------------- main
+def _train_seeds(argv: list[str]) -> int:
+    """``--seeds``: several seeds, locally or as Ray tasks (:mod:`astarlab.agents.train_seeds`)."""
+    from .train_seeds import main as train_seeds
+
+    return train_seeds(argv)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if "--seeds" in argv:  # several seeds, locally or as Ray tasks (agents/train_seeds.py)
-        from .train_seeds import main as train_seeds
-
-        return train_seeds(argv)
+    if "--seeds" in argv:
+        return _train_seeds(argv)
     args = build_parser().parse_args(argv)
     check_args(args)
 

@@ -274,3 +274,24 @@ def test_cluster_runs_a_ros_map_shipped_from_the_driver(cluster, tmp_path, monke
     assert all(r["outcome"] != "error" for r in table.episodes), [r["error"] for r in table.episodes]
     assert _same(_strip(table.episodes), _strip(reference.episodes))
     assert [episode_seed(0, i) for i in range(2)] == [r["seed"] for r in table.episodes]
+
+
+@needs_ray
+@pytest.mark.slow
+def test_cluster_resumes_a_journal_and_sends_videos_back(cluster, tmp_path, monkeypatch):
+    pytest.importorskip("imageio_ffmpeg")
+    address, _ = cluster
+    args = dict(agents=["improved_astar"], scenario="lab", episodes=3, humans=2, config=FAST, progress=False,
+                plots=False)  # fmt: skip
+    reference = ev.run(**args, out=tmp_path / "full", workers=1)
+    part = tmp_path / "part"
+    ev.run(**args, out=part, workers=1)
+    journal = part / "episodes.jsonl"
+    lines = journal.read_text().splitlines()
+    journal.write_text("\n".join([lines[0], lines[3]]) + "\n")  # only episode 2 finished
+    monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+    table = ev.run(**args, out=part, resume=True, video=1, backend="ray", ray_address=address)
+    assert _same(_strip(table.episodes), _strip(reference.episodes))
+    assert sorted(rb.LAST_PLACEMENT) == [0, 1]  # the two missing episodes ran on the cluster
+    video = part / "videos" / "improved_astar_ep0.mp4"
+    assert video.is_file() and video.read_bytes()[4:8] == b"ftyp"  # an mp4, written back on the driver

@@ -20,23 +20,57 @@ from ._kernels_heap import (
     STATUS_FOUND,
     STATUS_HEAP_FULL,
     STATUS_NOT_FOUND,
-    heap_pop,
-    heap_push,
 )
 from ._kernels_los import los_bresenham, los_corner_safe_bits, los_corner_safe_clear
 
 
 # ------------------------------------------------------------------ Theta*
 @njit(inline="always")
-def _order_key(gv, f, kp):
-    """The int64 heap key of ``(f, g)``: ``f`` rounded to ``1 / fscale`` in the high bits, then the
-    inverted coarse ``g`` (the larger ``g`` first) -- weighted A*'s key (see :mod:`._kernels_heap`);
-    ``kp = (fscale, tb, tmask, tscale)``."""
-    tmask = kp[2]
-    t = np.int64(gv * kp[3])
-    if t > tmask:
-        t = tmask
-    return (np.int64(f * kp[0] + 0.5) << kp[1]) | (tmask - t)
+def _push(hf, hn, g, size, f, gv, node):
+    """Insert ``node`` with ``f`` into the min-heap ``hf``/``hn``: smaller ``f`` first, then the larger
+    ``g`` -- read from ``g[node]`` (``gv`` for the new entry) rather than stored: only exactly equal
+    ``f`` compare it, and an entry whose node has since got a smaller ``g`` is stale (its ``f`` is
+    larger than the fresh entry's, so it is popped after its node is closed, and skipped)."""
+    i = size
+    while i > 0:
+        p = (i - 1) >> 1
+        pf = hf[p]
+        if pf < f or (pf == f and g[hn[p]] >= gv):
+            break
+        hf[i] = pf
+        hn[i] = hn[p]
+        i = p
+    hf[i] = f
+    hn[i] = node
+    return size + 1
+
+
+@njit(inline="always")
+def _pop(hf, hn, g, size):
+    """Remove the root of :func:`_push`'s heap (read ``hn[0]`` first). Returns the new size."""
+    size -= 1
+    if size <= 0:
+        return 0
+    f = hf[size]
+    node = hn[size]
+    gl = g[node]
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= size:
+            break
+        r = c + 1
+        if r < size and (hf[r] < hf[c] or (hf[r] == hf[c] and g[hn[r]] > g[hn[c]])):
+            c = r
+        cf = hf[c]
+        if f < cf or (f == cf and gl >= g[hn[c]]):
+            break
+        hf[i] = cf
+        hn[i] = hn[c]
+        i = c
+    hf[i] = f
+    hn[i] = node
+    return size
 
 
 @njit(inline="always")
@@ -52,7 +86,7 @@ def _sees(occ, clr, rb, cb, W, r0, c0, r1, c1, los_mode):
 
 @njit(inline="always")
 def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp, opk, clk, gr,
-                 gc, weight, kp, hk, hn, size):
+                 gc, weight, hf, hn, size):
     st = sp[nb] & HIGH
     if st == clk:
         return size
@@ -74,12 +108,11 @@ def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, clr, rb, cb, W, los
     sp[nb] = opk | par
     er = nr - gr
     ec = nc - gc
-    f = ng + weight * math.sqrt(er * er + ec * ec)
-    return heap_push(hk, hn, size, _order_key(ng, f, kp), nb)
+    return _push(hf, hn, g, size, ng + weight * math.sqrt(er * er + ec * ec), ng, nb)
 
 
 @njit(inline="always")
-def _expand_theta(occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, kp, hk, hn,
+def _expand_theta(occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf, hn,
                   size):
     """Relax the eight neighbours of the closed node ``cur`` (stamp and parent ``v``), no corner cutting."""
     gcur = g[cur]
@@ -94,56 +127,53 @@ def _expand_theta(occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, clk, gr,
     lt = c > 0 and occ[cur - 1] == 0
     if up:
         size = _relax_theta(cur + W, r + 1, c, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
+                            sp, opk, clk, gr, gc, weight, hf, hn, size)
     if dn:
         size = _relax_theta(cur - W, r - 1, c, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
+                            sp, opk, clk, gr, gc, weight, hf, hn, size)
     if rt:
         size = _relax_theta(cur + 1, r, c + 1, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
+                            sp, opk, clk, gr, gc, weight, hf, hn, size)
     if lt:
         size = _relax_theta(cur - 1, r, c - 1, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
+                            sp, opk, clk, gr, gc, weight, hf, hn, size)
     if up and rt and occ[cur + W + 1] == 0:
         size = _relax_theta(cur + W + 1, r + 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
-                            los_mode, g, sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
+                            los_mode, g, sp, opk, clk, gr, gc, weight, hf, hn, size)
     if up and lt and occ[cur + W - 1] == 0:
         size = _relax_theta(cur + W - 1, r + 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
-                            los_mode, g, sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
+                            los_mode, g, sp, opk, clk, gr, gc, weight, hf, hn, size)
     if dn and rt and occ[cur - W + 1] == 0:
         size = _relax_theta(cur - W + 1, r - 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
-                            los_mode, g, sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
+                            los_mode, g, sp, opk, clk, gr, gc, weight, hf, hn, size)
     if dn and lt and occ[cur - W - 1] == 0:
         size = _relax_theta(cur - W - 1, r - 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
-                            los_mode, g, sp, opk, clk, gr, gc, weight, kp, hk, hn, size)
+                            los_mode, g, sp, opk, clk, gr, gc, weight, hf, hn, size)
     return size
 
 
 @njit(cache=True, _nrt=False)
-def theta_star_kernel(occ, clr, rb, cb, H, W, start, goal, weight, los_mode, g, sp, gen, hk, hn, fscale, tb,
-                      tscale):
+def theta_star_kernel(occ, clr, rb, cb, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hn):
     """Theta* (Nash et al. 2007) on the 8-connected grid without corner cutting, with the
     line of sight ``los_mode`` (corner-safe: ``clr`` the clearance map, ``rb``/``cb`` the bitsets).
-    Same return layout as :func:`astar_kernel`; the open list is the binary heap with the int64 order
-    keys of weighted A* (``f`` to ``1 / fscale``, then the larger ``g``); the waypoints are the
+    Same return layout as :func:`astar_kernel` (full-precision ``f`` keys here: Theta* costs are sums
+    of arbitrary square roots; ties to the larger ``g``, see :func:`_push`); the waypoints are the
     parent chain, read by :func:`extract_path`."""
     opk = np.int64(2 * gen) << 32
     clk = np.int64(2 * gen + 1) << 32
-    tmask = (np.int64(1) << tb) - 1
-    kp = (fscale, np.int64(tb), tmask, tscale)
-    cap = min(hk.shape[0], hn.shape[0])
+    cap = min(hf.shape[0], hn.shape[0])
     gr = goal // W
     gc = goal - gr * W
     g[start] = 0.0
     sp[start] = opk | start
-    hk[0] = 0
+    hf[0] = 0.0
     hn[0] = start
     size = 1
     expansions = 0
     status = STATUS_NOT_FOUND
     while size > 0:
         cur = np.int64(hn[0])
-        size = heap_pop(hk, hn, size)
+        size = _pop(hf, hn, g, size)
         v = sp[cur]
         if (v & HIGH) == clk:
             continue
@@ -155,8 +185,8 @@ def theta_star_kernel(occ, clr, rb, cb, H, W, start, goal, weight, los_mode, g, 
         if size + 8 > cap:
             status = STATUS_HEAP_FULL
             break
-        size = _expand_theta(occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, kp,
-                             hk, hn, size)
+        size = _expand_theta(occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf,
+                             hn, size)
     if status == STATUS_FOUND:
         return status, g[goal], expansions
     return status, np.inf, expansions

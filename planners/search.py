@@ -97,7 +97,7 @@ class PlanResult:
 class _Workspace:
     """Search buffers for grids of ``n`` cells, reused across calls (see ``_kernels_heap``)."""
 
-    __slots__ = ("n", "g", "sp", "kk", "hk", "hn", "bx", "heads", "gen", "dirs")
+    __slots__ = ("n", "g", "sp", "kk", "hk", "hn", "bx", "heads", "hf", "gen", "dirs")
 
     def __init__(self, n: int) -> None:
         self.n = n
@@ -109,6 +109,7 @@ class _Workspace:
         self.hn = np.empty(cap, np.int32)
         self.bx = np.empty(cap, np.int32)  # A* bucket queue: entry links (entry nodes in hn)
         self.heads = np.empty(KS.N_BUCKETS, np.int32)  # ... and bucket tops
+        self.hf = np.empty(0, np.float64)  # Theta* heap keys (its nodes in hn), sized like hn on use
         self.gen = 0
         self.dirs = np.empty((8, 2), np.int64)  # jump point search scratch
 
@@ -416,9 +417,9 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
     corner-safe check starting more than 3 cells from every obstacle walks the grid's clearance map
     (chessboard distance to the nearest obstacle), jumping through open space, and otherwise tests
     the cells it crosses one row (or column) run at a time on jump point search's bitsets (both
-    built once per grid and cached), each giving exactly the plain walk's answer. The open list is
-    weighted A*'s binary heap with int64 keys (``f`` rounded to 2**-20 cells, ties to the larger
-    ``g``), so ``f`` values closer than that count as equal.
+    built once per grid and cached), each giving exactly the plain walk's answer. The open list is a
+    binary heap on ``f`` whose ties (to the larger ``g``) read ``g`` from the search state instead of
+    storing it: one array less to move.
     """
     check_grid(grid)
     sr, sc = check_cell(grid, start, "start")
@@ -436,11 +437,11 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
         rb, cb = _bitsets(grid, occ)
     else:
         clr, rb, cb = np.zeros(1, np.uint16), np.zeros((1, 1), np.uint64), np.zeros((1, 1), np.uint64)
-    fscale, tb, tscale = _key_params(h * wd, h, wd, w)
     while True:
+        if ws.hf.shape[0] != ws.hn.shape[0]:
+            ws.hf = np.empty(ws.hn.shape[0], np.float64)
         status, length, exp = KT.theta_star_kernel(
-            occ, clr, rb, cb, h, wd, s_node, g_node, w, m, ws.g, ws.sp, ws.next_gen(), ws.hk, ws.hn,
-            fscale, tb, tscale)
+            occ, clr, rb, cb, h, wd, s_node, g_node, w, m, ws.g, ws.sp, ws.next_gen(), ws.hf, ws.hn)
         if status != KH.STATUS_HEAP_FULL:
             break
         ws.grow_heap()

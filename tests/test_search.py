@@ -140,36 +140,40 @@ def test_buffers_reused_across_grids_and_heap_growth():
     shrink()
     w_again = astar(big, (0, 0), (59, 59), weight=2.0)
     assert ws.hk.shape[0] > 16 and np.array_equal(w_again.cells, w_ref.cells)
-    shrink()  # Theta* shares the heap pools (hk, hn) with weighted A*
+    shrink()  # Theta* shares the node pool hn with the A* heaps
     th = theta_star(big, (0, 0), (59, 59))
-    assert ws.hk.shape[0] > 16 and th.length == th_ref.length and np.array_equal(th.cells, th_ref.cells)
+    assert ws.hn.shape[0] > 16 and ws.hf.shape == ws.hn.shape
+    assert th.length == th_ref.length and np.array_equal(th.cells, th_ref.cells)
 
 
 # ------------------------------------------------- Theta* against a transcription
-def _push(heap, key, node):
-    """The kernels' int64-key binary heap (``heap_push``), transcribed: same ties."""
+def _push(heap, g, f, node):
+    """The kernel's binary heap (smaller f first, then the larger g, read from ``g`` -- the current costs,
+    so a stale entry compares with its node's new g), transcribed: same ties."""
     heap.append(None)
     i = len(heap) - 1
     while i > 0:
         p = (i - 1) >> 1
-        if heap[p][0] <= key:
+        pf, pn = heap[p]
+        if pf < f or (pf == f and g[pn] >= g[node]):
             break
         heap[i] = heap[p]
         i = p
-    heap[i] = (key, node)
+    heap[i] = (f, node)
 
 
-def _pop(heap):
-    """``heap_pop`` transcribed: the root's node."""
+def _pop(heap, g):
     top, last = heap[0], heap.pop()
     size = len(heap)
     if size:
-        key, i = last[0], 0
-        while i < size >> 1:
+        f, gl = last[0], g[last[1]]
+        i = 0
+        while 2 * i + 1 < size:
             c = 2 * i + 1
-            if c + 1 < size and heap[c + 1][0] < heap[c][0]:
+            if c + 1 < size and (heap[c + 1][0] < heap[c][0] or
+                                 (heap[c + 1][0] == heap[c][0] and g[heap[c + 1][1]] > g[heap[c][1]])):
                 c += 1
-            if key <= heap[c][0]:
+            if f < heap[c][0] or (f == heap[c][0] and gl >= g[heap[c][1]]):
                 break
             heap[i] = heap[c]
             i = c
@@ -177,19 +181,10 @@ def _pop(heap):
     return top[1]
 
 
-def _order_key(grid, gv, f):
-    """Weighted A*'s int64 order key of ``(f, g)`` (``search._key_params``), computed by hand: ``f`` rounded
-    to ``1 / fscale`` in the high bits, the inverted coarse ``g`` in the low ``tb`` bits."""
-    h, w = grid.occupied.shape
-    fscale, tb, tscale = S._key_params(h * w, h, w, 1.0)
-    tmask = (1 << tb) - 1
-    return (int(f * fscale + 0.5) << tb) | (tmask - min(int(gv * tscale), tmask))
-
-
 def reference_theta_star(grid, start, goal, los_mode):
     """Basic Theta*: a line of sight check (the plain walk of :func:`line_of_sight`) for every relaxed
-    neighbour, in the kernel's neighbour order, float operations and heap keys (weighted A*'s int64
-    ``(f, g)`` key). Returns ``(cells, length in cells, expansions)``."""
+    neighbour, in the kernel's neighbour order, float operations and heap ties. Returns
+    ``(cells, length in cells, expansions)``."""
     occ = grid.occupied
     h, w = occ.shape
     flat, mode = occ.ravel().view(np.uint8), S.LOS_MODES[los_mode]
@@ -198,10 +193,10 @@ def reference_theta_star(grid, start, goal, los_mode):
     def hdist(n):
         return math.sqrt((n[0] - goal[0]) ** 2 + (n[1] - goal[1]) ** 2)
 
-    _push(heap, 0, start)
+    _push(heap, g, hdist(start), start)
     expansions = 0
     while heap:
-        cur = _pop(heap)
+        cur = _pop(heap, g)
         if cur in closed:
             continue
         closed.add(cur)
@@ -228,7 +223,7 @@ def reference_theta_star(grid, start, goal, los_mode):
             if nb in g and ng + 1e-9 >= g[nb]:
                 continue
             g[nb], parent[nb] = ng, par
-            _push(heap, _order_key(grid, ng, ng + hdist(nb)), nb)
+            _push(heap, g, ng + hdist(nb), nb)
     return np.empty((0, 2), np.int64), math.inf, expansions
 
 

@@ -21,6 +21,7 @@ from .observation import OBSERVATION_MODES
 from .people.params import MAX_HUMAN_SPEED
 
 __all__ = [
+    "HUMAN_POLICIES",
     "RENDER_MODES",
     "RESET_ONLY_KEYS",
     "SPACE_KEYS",
@@ -56,6 +57,9 @@ def default_config() -> dict:
         "human_min_start_distance": 1.5,  # m from the robot's start
         "crossing_variant": None,  # "crossing" scenario: 0..4, None = drawn
         "social_force": None,  # dict of SocialForceParams overrides
+        "human_policy": "social_force",  # how people move: "social_force" (Helbing & Molnar) | "orca"
+        "crowd_circle_radius": 4.0,  # m, "circle_crossing" scenario (CrowdNav's circle radius)
+        "crowd_square_width": 10.0,  # m, "square_crossing" scenario (CrowdNav's square width)
         # start / goal sampling
         "safety_margin": 0.1,  # sampled start/goal free after inflation by robot_radius + this
         "min_goal_distance": 3.0,  # m, straight-line (so also geodesic)
@@ -111,6 +115,8 @@ _NUMBER_RULES = {
             "goal_tolerance",
             "human_radius",
             "intrusion_distance",
+            "crowd_circle_radius",
+            "crowd_square_width",
         )
     },
     **{
@@ -128,9 +134,13 @@ _NUMBER_RULES = {
     "reward_intrusion": {},
 }
 
+#: how people move (config ``human_policy``): the social force model or ORCA
+HUMAN_POLICIES = ("social_force", "orca")
+
 #: the config keys that take one of a fixed set of strings, and those strings
 _CHOICE_RULES = {
     "observation": OBSERVATION_MODES,
+    "human_policy": HUMAN_POLICIES,
 }
 
 

@@ -413,7 +413,8 @@ def _main_suite_file(args, prog: str) -> int:
     for r in runs:
         t0 = time.perf_counter()
         kw = run_arguments(spec, r, out=args.out, workers=args.workers, seed=args.seed,
-                           episode_timeout=args.episode_timeout)  # fmt: skip
+                           episode_timeout=args.episode_timeout, ray_address=args.ray_address,
+                           backend=None if args.backend == "local" else args.backend)  # fmt: skip
         table = run(**kw, progress=not args.no_progress, plots=not args.no_plots, resume=args.resume)
         print(f"## {r.name}\n")
         _print_run(table, t0)

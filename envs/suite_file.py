@@ -23,6 +23,8 @@ The format::
     config: {max_episode_seconds: 30}   # any env config key but scenario / num_humans
     workers: 2
     episode_timeout: 600           # seconds, 0 = no limit
+    backend: local                 # local (the process pool) | ray (Ray actors; evaluate.py --backend)
+    ray_address: 10.0.0.5:6379     # with backend: ray, a running cluster (default: a local Ray instance)
     skip_unavailable: false        # drop an agent that cannot be built for lack of a module or file
     runs:                          # optional; without it the file is one run
       - name: calm
@@ -49,12 +51,14 @@ __all__ = ["SUITE_FILE_VERSION", "RunSpec", "SuiteFileError", "SuiteSpec", "read
 SUITE_FILE_VERSION = 1
 #: Keys of a run (also allowed at the top level, as every run's default).
 RUN_KEYS = ("name", "agents", "scenario", "people", "episodes", "seeds", "config", "workers",
-            "episode_timeout", "skip_unavailable", "out")  # fmt: skip
+            "episode_timeout", "backend", "ray_address", "skip_unavailable", "out")  # fmt: skip
 TOP_KEYS = ("version", "description", "runs", "protocol", "paper", *RUN_KEYS)
 PROTOCOLS = ("paper",)
 PAPER_KEYS = ("margins", "person_reacts", "quick")
 AGENT_KEYS = ("name", "label", "params")
 BASE_SCENARIOS = ("lab", "random", "crossing")
+#: Where a run's episodes run (the harness's ``backend``; the same names as evaluation.ray_backend's).
+BACKENDS = ("local", "ray")
 #: config keys that only the run's own keys set
 _RESERVED_CONFIG = {"scenario": "scenario", "num_humans": "people"}
 
@@ -82,6 +86,8 @@ class RunSpec:
     seed: int
     workers: int | None = None
     episode_timeout: float | None = None
+    backend: str | None = None
+    ray_address: str | None = None
     skip_unavailable: bool = False
     out: Path | None = None
     line: int = 1
@@ -164,6 +170,11 @@ def _check_scalars(err: _Errors, run: dict, at: Callable) -> None:
         "episode_timeout": (
             lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and 0 <= v < math.inf,
             "a number of seconds >= 0 (0: no limit)",
+        ),  # fmt: skip
+        "backend": (lambda v: v in BACKENDS, f"one of {', '.join(BACKENDS)}"),
+        "ray_address": (
+            lambda v: isinstance(v, str) and v.strip() != "",
+            "a Ray cluster address such as '10.0.0.5:6379' (a string)",
         ),  # fmt: skip
         "skip_unavailable": (lambda v: isinstance(v, bool), "true or false"),
         "out": (lambda v: isinstance(v, str) and v.strip() != "", "a folder path (a string)"),
@@ -305,6 +316,9 @@ def _run_specs(err: _Errors, run: dict, path: tuple, folder: Path, deep: bool, c
         return (path if key in own else ()) + (key, *rest)
 
     _check_scalars(err, run, at)
+    opted_out = "backend" in own and "ray_address" not in own  # a run of a ray file on the local pool
+    if "ray_address" in run and run.get("backend", "local") != "ray" and not opted_out:
+        err.add(at("ray_address"), f"needs 'backend: ray', got backend {run.get('backend', 'local')!r}")
     for key in err.require:
         if key not in run:
             err.add(path, f"needs '{key}' (in the run or at the top level)")
@@ -331,9 +345,9 @@ def _run_specs(err: _Errors, run: dict, path: tuple, folder: Path, deep: bool, c
     base = dict(agents=agents, humans=humans, config={k: tuple(v) if isinstance(v, list) else v
                                                         for k, v in merged.items()} or None,
                 episodes=run.get("episodes"), workers=run.get("workers"),
-                episode_timeout=run.get("episode_timeout"),
-                skip_unavailable=bool(run.get("skip_unavailable", False)),
-                line=err.line(path))  # fmt: skip
+                episode_timeout=run.get("episode_timeout"), backend=run.get("backend"),
+                ray_address=run.get("ray_address"),
+                skip_unavailable=bool(run.get("skip_unavailable", False)), line=err.line(path))  # fmt: skip
     specs = []
     for sc in scenarios:
         for seed in seeds:
@@ -372,6 +386,9 @@ def _protocol(err: _Errors, data: dict) -> dict:
     for key in ("runs", "agents", "scenario", "people", "episodes", "config"):
         if key in data:
             err.add((key,), f"is fixed by 'protocol: {data['protocol']}'; drop it")
+    if data.get("backend", "local") != "local" or "ray_address" in data:
+        key = "ray_address" if data.get("backend", "local") == "local" else "backend"
+        err.add((key,), f"'protocol: {data['protocol']}' runs on the local pool only; drop it")
     params = data.get("paper", {})
     if not isinstance(params, dict):
         err.add(("paper",), f"must be a mapping of {', '.join(PAPER_KEYS)}, got {params!r}")

@@ -86,16 +86,22 @@ def _run_out(spec: SuiteSpec, run: RunSpec, out, several: bool) -> Path:
 
 
 def run_arguments(spec: SuiteSpec, run: RunSpec, *, out=None, workers: int | None = None,
-                  seed: int | None = None, episode_timeout: float | None = None) -> dict:  # fmt: skip
+                  seed: int | None = None, episode_timeout: float | None = None, backend: str | None = None,
+                  ray_address: str | None = None) -> dict:  # fmt: skip
     """``run()``'s keyword arguments for ``run`` of ``spec``; ``out`` (the CLI's ``--out``; with several
-    runs each gets ``<out>/<run name>``), ``workers``, ``seed`` and ``episode_timeout`` override the
-    file's when not None (``episode_timeout`` 0: no limit)."""
+    runs each gets ``<out>/<run name>``), ``workers``, ``seed``, ``episode_timeout``, ``backend`` and
+    ``ray_address`` override the file's when not None (``episode_timeout`` 0: no limit). The file's
+    ``ray_address`` applies only where the run's backend (after ``backend``) is ``ray``."""
     timeout = run.episode_timeout if episode_timeout is None else episode_timeout
+    backend = backend if backend is not None else run.backend or "local"
+    if ray_address is None and backend == "ray":
+        ray_address = run.ray_address
     return dict(
         agents=[agent_spec(a) for a in run.agents], scenario=run.scenario, episodes=run.episodes,
         seed=run.seed if seed is None else seed, humans=run.humans, config=run.config,
         workers=workers or run.workers or 1, out=_run_out(spec, run, out, len(spec.runs) > 1),
         suite=spec.name, skip_unavailable=run.skip_unavailable, episode_timeout=timeout or None,
+        backend=backend, ray_address=ray_address,
     )  # fmt: skip
 
 

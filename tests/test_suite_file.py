@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -126,6 +127,14 @@ def test_every_error_is_named_with_its_line(tmp_path, capsys):
         ("version: 1\nprotocol: paper\nagents: [apf]\npaper: {margins: [0.1, -1]}\n",
          "bad.yaml:3: agents is fixed by 'protocol: paper'"),
         ("version: 1\nagents: ['apf:k_att']\n", "bad.yaml:2: agents[0] agent 'apf:k_att': parameters"),
+        (HEAD + "backend: dask\n", "bad.yaml:4: backend must be one of local, ray, got 'dask'"),
+        (HEAD + "ray_address: 10.0.0.5:6379\n",
+         "bad.yaml:4: ray_address needs 'backend: ray', got backend 'local'"),
+        (HEAD + "backend: local\nruns:\n  - {name: a, ray_address: 'h:1'}\n",
+         "bad.yaml:6: runs[0].ray_address needs 'backend: ray'"),
+        (HEAD + "backend: ray\nray_address: ''\n", "bad.yaml:5: ray_address must be a Ray cluster address"),
+        ("version: 1\nprotocol: paper\nbackend: ray\n",
+         "bad.yaml:3: backend 'protocol: paper' runs on the local"),
     ],
 )  # fmt: skip
 def test_single_errors(tmp_path, text, want):
@@ -166,6 +175,53 @@ runs:
     kw = run_arguments(spec, spec.runs[3], out=tmp_path / "o", seed=9, workers=3)
     assert kw["out"] == tmp_path / "o" / "maps/lab" and (kw["seed"], kw["workers"]) == (9, 3)
     assert run_arguments(spec, spec.runs[2])["workers"] == 2
+
+
+NO_ROWS = SimpleNamespace(episodes=[])
+BACKENDS = """\
+version: 1
+agents: [apf]
+episodes: 1
+backend: ray
+ray_address: 10.0.0.5:6379
+runs:
+  - name: cluster
+  - name: laptop
+    backend: local
+"""
+
+
+def test_backend_and_ray_address_from_the_file_and_the_command_line(tmp_path, monkeypatch):
+    from astarlab.envs import suite_file as env_suite_file
+    from astarlab.evaluation.ray_backend import BACKENDS as HARNESS_BACKENDS
+
+    assert env_suite_file.BACKENDS == HARNESS_BACKENDS
+    path = _write(tmp_path, "b.yaml", BACKENDS)
+    spec = load_suite_file(path)
+    cluster, laptop = spec.runs
+    assert (cluster.backend, cluster.ray_address) == ("ray", "10.0.0.5:6379")
+    assert (laptop.backend, laptop.ray_address) == ("local", "10.0.0.5:6379")  # the top level's default
+
+    def where(run, **kw):
+        args = run_arguments(spec, run, **kw)
+        return args["backend"], args["ray_address"]
+
+    assert where(cluster) == ("ray", "10.0.0.5:6379")
+    assert where(laptop) == ("local", None)  # the address only goes with backend ray
+    assert where(cluster, ray_address="h:1") == ("ray", "h:1")
+    assert where(cluster, backend="local") == ("local", None)
+    assert where(laptop, backend="ray") == ("ray", "10.0.0.5:6379")
+    assert where(load_suite_file(_write(tmp_path, "plain.yaml", HEAD)).runs[0]) == ("local", None)
+
+    seen = []
+    monkeypatch.setattr(ev, "run", lambda **kw: seen.append((kw["backend"], kw["ray_address"])) or NO_ROWS)
+    monkeypatch.setattr(ev, "_print_run", lambda table, t0: None)
+    assert ev.main(["--suite-file", str(path), "--no-progress"]) == 0
+    assert seen == [("ray", "10.0.0.5:6379"), ("local", None)]
+    seen.clear()
+    argv = ["--suite-file", str(path), "--backend", "ray", "--ray-address", "h:2", "--run", "laptop"]
+    assert ev.main(argv) == 0
+    assert seen == [("ray", "h:2")]  # the command line's backend and address win
 
 
 def test_shipped_suites_are_the_builtin_ones(capsys):

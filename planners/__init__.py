@@ -16,8 +16,19 @@ Public API (names fixed):
   any-angle shortest path (visibility graph of convex corners), the yardstick for the others.
 * :func:`costmap_astar` / :func:`walk_distance` -- A* on a per-cell cost map (with a cost
   limit) and the walking-distance field (with a distance limit); the people router's searches.
+* :func:`orca_velocity` (with :func:`select_neighbors`, :func:`select_obstacle_edges`,
+  :func:`rect_obstacles`, :func:`segment_obstacles`) -- one agent's ORCA velocity (van den Berg
+  et al. 2011, RVO2's algorithm), compiled; shared by the ORCA people and the ``orca`` agent.
 """
 
+from ._kernels_orca import (
+    keep_right_preference,
+    orca_velocity,
+    rect_obstacles,
+    segment_obstacles,
+    select_neighbors,
+    select_obstacle_edges,
+)
 from .anyangle import AnyAngleResult, any_angle_shortest_path, any_angle_shortest_path_world
 from .costmap import costmap_astar, walk_distance
 from .grid import GridFormatError, OccupancyGrid
@@ -43,11 +54,17 @@ __all__ = [
     "astar",
     "costmap_astar",
     "geodesic_distance",
+    "keep_right_preference",
     "line_of_sight",
     "loop_optimize",
+    "orca_velocity",
     "path_metrics",
     "plan",
     "plan_world",
+    "rect_obstacles",
+    "segment_obstacles",
+    "select_neighbors",
+    "select_obstacle_edges",
     "theta_star",
     "walk_distance",
 ]

@@ -116,9 +116,12 @@ __all__ = [
     "MODE_STATIC",
     "MODE_WALK",
     "min_wall_clearance",
+    "project_out",
     "project_out_all",
     "robot_avoidance",
+    "route_desire",
     "social_force_step",
+    "waypoint_update",
 ]
 
 MODE_WALK = 0
@@ -254,6 +257,85 @@ HI_WP, HI_START, HI_LEN, HI_LOOP, HI_MODE, HI_FINISHED, HI_LOOP0, HI_STUCK, HI_N
 HI_COLS = 10
 
 
+@njit(cache=True, inline="always")
+def route_desire(hs, hi, route_pts, i, xi, yi, arrive):
+    """Person ``i``'s desired walking direction and speed from ``(xi, yi)``: ``(ex, ey, gd, v0)``,
+    the unit vector to the current waypoint (0 on it), the distance to it and the preferred
+    speed (0 once finished, falling linearly within ``arrive`` of a final waypoint)."""
+    k = hi[i, HI_START] + hi[i, HI_WP]
+    gx = route_pts[k, 0] - xi
+    gy = route_pts[k, 1] - yi
+    gd = math.sqrt(gx * gx + gy * gy)
+    if gd > 1e-9:
+        ex, ey = gx / gd, gy / gd
+    else:
+        ex, ey = 0.0, 0.0
+    v0 = hs[i, HS_SPEED]
+    if hi[i, HI_FINISHED] != 0:
+        v0 = 0.0  # arrived: stands (the drive only damps its velocity)
+    elif hi[i, HI_LOOP] == 0 and hi[i, HI_WP] == hi[i, HI_LEN] - 1 and gd < arrive:
+        v0 *= gd / arrive
+    return ex, ey, gd, v0
+
+
+@njit(cache=True, inline="always")
+def waypoint_update(hs, hi, route_pts, i, x, y, t, h, wptol, react, rx, ry, rr, stuck_t, stuck_d, held_i):
+    """Person ``i`` now at ``(x, y)`` at the end of the substep ``[t, t + h]``: advance its waypoint,
+    start its pause, set its finished and stuck flags (see the module docstring); returns the
+    number of new events (0 or 1). ``held_i``: 1 while the robot holds the person up."""
+    k = hi[i, HI_START] + hi[i, HI_WP]
+    gx = route_pts[k, 0] - x
+    gy = route_pts[k, 1] - y
+    g2 = gx * gx + gy * gy
+    reached = g2 < wptol * wptol
+    if react and not reached:
+        # a waypoint the robot stands on counts as reached once the person is close
+        # (within the tolerance of the robot's disc): nobody insists on that spot
+        occ = hs[i, HS_R] + rr + 0.1
+        wx, wy = route_pts[k, 0] - rx, route_pts[k, 1] - ry
+        if wx * wx + wy * wy < occ * occ and g2 < (occ + wptol) * (occ + wptol):
+            reached = True
+    events = 0
+    if reached:
+        if hi[i, HI_WP] == hi[i, HI_PAUSE]:
+            hi[i, HI_PAUSE] = -1
+            hs[i, HS_DELAY] = t + h + hs[i, HS_PAUSE]
+        advanced = True
+        if hi[i, HI_WP] < hi[i, HI_LEN] - 1:
+            hi[i, HI_WP] += 1
+        elif hi[i, HI_LOOP] != 0 and hi[i, HI_LEN] > 1:
+            hi[i, HI_WP] = hi[i, HI_LOOP0]
+        else:
+            advanced = False
+            if hi[i, HI_FINISHED] == 0:
+                hi[i, HI_FINISHED] = 1
+                events += 1
+        if advanced:
+            hs[i, HS_BEST] = np.inf
+            hs[i, HS_STILL] = 0.0
+            return events
+    if hi[i, HI_FINISHED] != 0:
+        return events
+    # stuck detection: progress towards the current waypoint
+    gdn = math.sqrt(g2)
+    if gdn < hs[i, HS_BEST] - stuck_d:
+        hs[i, HS_BEST] = gdn
+        hs[i, HS_STILL] = 0.0
+    else:
+        hs[i, HS_STILL] += h * (1.0 + held_i)  # held up by the robot: twice as impatient
+        if hs[i, HS_STILL] >= stuck_t:
+            hs[i, HS_STILL] = 0.0
+            hs[i, HS_BEST] = gdn
+            if hi[i, HI_STUCK] == 0:
+                events += 1
+            hi[i, HI_STUCK] = 1
+    return events
+
+
+#: public name of the wall projection (the ORCA people step uses it too)
+project_out = _project_out
+
+
 #: the largest share of a person's radius one social-force integration step may move them
 STEP_FRACTION = 0.35
 
@@ -300,11 +382,12 @@ def social_force_step(hs, hi, route_pts, t0, dt, nsub, params, rx, ry, rr, rects
         (y_new - y_old)/dt`` (what the kinematic pymunk bodies are given) and the number
         of people newly finished or flagged stuck during this step.
 
-    Long on purpose (~250 lines): one compiled pass over all people per substep. The force
+    Long on purpose (~200 lines): one compiled pass over all people per substep. The force
     terms (goal, passing, robot, people, walls) share the per-person state (position,
     velocity, radius, desired direction and speed, wall candidates), so per-force helpers
     would each pass most of it in and a tuple out; the pieces that stand alone are already
-    helpers (:func:`robot_avoidance`, :func:`gather_rects`, ``_tangent``, ``_clear_ahead``,
+    helpers (:func:`robot_avoidance`, :func:`route_desire`, :func:`waypoint_update`,
+    :func:`gather_rects`, ``_tangent``, ``_clear_ahead``,
     ``_project_out``, ``_fov_weight``).
     """
     H = hs.shape[0]
@@ -358,19 +441,7 @@ def social_force_step(hs, hi, route_pts, t0, dt, nsub, params, rx, ry, rr, rects
             vxi, vyi = hs[i, HS_VX], hs[i, HS_VY]
             wall_reach2 = (cut_w + ri) * (cut_w + ri)
             # goal attraction towards the current waypoint (HM95 Eq. 2)
-            k = hi[i, HI_START] + hi[i, HI_WP]
-            gx = route_pts[k, 0] - xi
-            gy = route_pts[k, 1] - yi
-            gd = math.sqrt(gx * gx + gy * gy)
-            if gd > 1e-9:
-                ex, ey = gx / gd, gy / gd
-            else:
-                ex, ey = 0.0, 0.0
-            v0 = hs[i, HS_SPEED]
-            if hi[i, HI_FINISHED] != 0:
-                v0 = 0.0  # arrived: stands (the drive only damps its velocity)
-            elif hi[i, HI_LOOP] == 0 and hi[i, HI_WP] == hi[i, HI_LEN] - 1 and gd < arrive:
-                v0 *= gd / arrive
+            ex, ey, gd, v0 = route_desire(hs, hi, route_pts, i, xi, yi, arrive)
             # the nearest other person in the lane ahead: pass them (tangent, keep right)
             if steer_h > 0.0 and gd > 1e-9:
                 best = np.inf
@@ -478,52 +549,10 @@ def social_force_step(hs, hi, route_pts, t0, dt, nsub, params, rx, ry, rr, rects
             if not ok:  # squeezed between walls: stay put
                 x, y, vx, vy = hs[i, HS_X], hs[i, HS_Y], 0.0, 0.0
             hs[i, HS_X], hs[i, HS_Y], hs[i, HS_VX], hs[i, HS_VY] = x, y, vx, vy
-            # waypoint bookkeeping
-            k = hi[i, HI_START] + hi[i, HI_WP]
-            gx = route_pts[k, 0] - x
-            gy = route_pts[k, 1] - y
-            g2 = gx * gx + gy * gy
-            reached = g2 < wptol * wptol
-            if react and not reached:
-                # a waypoint the robot stands on counts as reached once the person is close
-                # (within the tolerance of the robot's disc): nobody insists on that spot
-                occ = hs[i, HS_R] + rr + 0.1
-                wx, wy = route_pts[k, 0] - rx, route_pts[k, 1] - ry
-                if wx * wx + wy * wy < occ * occ and g2 < (occ + wptol) * (occ + wptol):
-                    reached = True
-            if reached:
-                if hi[i, HI_WP] == hi[i, HI_PAUSE]:
-                    hi[i, HI_PAUSE] = -1
-                    hs[i, HS_DELAY] = t + h + hs[i, HS_PAUSE]
-                advanced = True
-                if hi[i, HI_WP] < hi[i, HI_LEN] - 1:
-                    hi[i, HI_WP] += 1
-                elif hi[i, HI_LOOP] != 0 and hi[i, HI_LEN] > 1:
-                    hi[i, HI_WP] = hi[i, HI_LOOP0]
-                else:
-                    advanced = False
-                    if hi[i, HI_FINISHED] == 0:
-                        hi[i, HI_FINISHED] = 1
-                        events += 1
-                if advanced:
-                    hs[i, HS_BEST] = np.inf
-                    hs[i, HS_STILL] = 0.0
-                    continue
-            if hi[i, HI_FINISHED] != 0:
-                continue
-            # stuck detection: progress towards the current waypoint
-            gdn = math.sqrt(g2)
-            if gdn < hs[i, HS_BEST] - stuck_d:
-                hs[i, HS_BEST] = gdn
-                hs[i, HS_STILL] = 0.0
-            else:
-                hs[i, HS_STILL] += h * (1.0 + held[i])  # held up by the robot: twice as impatient
-                if hs[i, HS_STILL] >= stuck_t:
-                    hs[i, HS_STILL] = 0.0
-                    hs[i, HS_BEST] = gdn
-                    if hi[i, HI_STUCK] == 0:
-                        events += 1
-                    hi[i, HI_STUCK] = 1
+            # waypoint bookkeeping and stuck detection
+            events += waypoint_update(
+                hs, hi, route_pts, i, x, y, t, h, wptol, react, rx, ry, rr, stuck_t, stuck_d, held[i]
+            )
     inv = 1.0 / dt
     for i in range(H):
         motion[i, 2] = (hs[i, HS_X] - motion[i, 0]) * inv

@@ -1,12 +1,19 @@
 """The configuration of ``AStarLab-v0``: its keys and defaults, their validation, per-episode overrides.
 
 * :func:`default_config` -- every key with its default (a fresh dict);
-* :func:`make_config` -- the construction-time config (defaults updated by the user's
-  ``config`` dict, make kwargs and ``render_mode``), validated;
+* :func:`make_config` -- the construction-time config (defaults, then the scenario's preset,
+  then the user's ``config`` dict, make kwargs and ``render_mode``), validated; a :class:`Config`
+  that remembers which keys the user set (:attr:`Config.explicit`);
 * :func:`episode_config` -- one episode's config from ``reset(options=...)``: config keys
   override the base (except the space-defining :data:`SPACE_KEYS`), :data:`RESET_ONLY_KEYS`
-  (``start``, ``goal``, ``humans``) are returned apart;
+  (``start``, ``goal``, ``humans``) are returned apart; a ``scenario`` option swaps the old
+  scenario's preset for the new one's on the keys neither the user nor the options set;
 * :func:`validate_config` -- raises ``ValueError`` naming the first bad value.
+
+Scenario presets (:data:`astarlab.envs.scenarios.SCENARIO_PRESETS`) work like highway-env's
+``default_config`` merged with the user's: ``gym.make("AStarLab-v0", scenario="circle_crossing",
+v_max=1.0)`` gets CrowdNav's people and time limit (the preset) and the user's ``v_max``; a key the
+user sets explicitly always wins, even when its value equals the default.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from .observation import OBSERVATION_MODES
 from .people.params import MAX_HUMAN_SPEED
 
 __all__ = [
+    "Config",
     "HUMAN_POLICIES",
     "RENDER_MODES",
     "RESET_ONLY_KEYS",
@@ -29,6 +37,7 @@ __all__ = [
     "episode_config",
     "make_config",
     "check_no_tunnelling",
+    "scenario_preset",
     "validate_config",
 ]
 
@@ -237,9 +246,33 @@ def _check_scenario_and_render(cfg: dict) -> None:
         raise ValueError(f"render_mode must be None or one of {RENDER_MODES}, got {rm!r}")
 
 
-def make_config(config: dict | None, render_mode: str | None, kwargs: dict) -> dict:
-    """Defaults updated by ``config`` then ``kwargs`` (then ``render_mode`` when given), validated."""
-    base = default_config()
+class Config(dict):
+    """A config dict that also remembers :attr:`explicit`, the keys the user set (make kwargs, the
+    ``config`` dict, ``render_mode``); the scenario presets never override those."""
+
+    explicit: frozenset = frozenset()
+
+
+def scenario_preset(name) -> dict:
+    """The config values scenario ``name`` brings (:data:`~astarlab.envs.scenarios.SCENARIO_PRESETS`;
+    ``{}`` for a scenario without a preset)."""
+    return dict(_sc.SCENARIO_PRESETS.get(name, {})) if isinstance(name, str) else {}
+
+
+def _explicit_keys(base: dict) -> frozenset:
+    """The keys the user set in ``base``: its :attr:`Config.explicit`, or for a plain dict the keys
+    whose values differ from the defaults updated by its scenario's preset."""
+    if isinstance(base, Config):
+        return base.explicit
+    ref = default_config()
+    ref.update(scenario_preset(base.get("scenario")))
+    return frozenset(k for k, v in base.items() if k not in ref or ref[k] != v)
+
+
+def make_config(config: dict | None, render_mode: str | None, kwargs: dict) -> Config:
+    """Defaults, then the scenario's preset (keys the user did not set), then ``config``, then
+    ``kwargs`` (then ``render_mode`` when given), validated."""
+    base = Config(default_config())
     if config is not None and not isinstance(config, dict):
         raise ValueError(f"config must be a dict of config keys (or None), got {type(config).__name__}")
     user = dict(config or {})
@@ -247,16 +280,34 @@ def make_config(config: dict | None, render_mode: str | None, kwargs: dict) -> d
     unknown = sorted(set(user) - set(base))
     if unknown:
         raise ValueError(f"unknown config key(s) {unknown}; valid keys: {sorted(base)}")
-    base.update(user)
     if render_mode is not None:
-        base["render_mode"] = render_mode
+        user["render_mode"] = render_mode
+    base.update({k: v for k, v in scenario_preset(user.get("scenario", base["scenario"])).items()
+                 if k not in user})  # fmt: skip
+    base.update(user)
+    base.explicit = frozenset(user)
     validate_config(base)
     return base
 
 
+def _swap_preset(cfg: dict, old, new, keep: frozenset) -> None:
+    """Replace scenario ``old``'s preset values in ``cfg`` by scenario ``new``'s (defaults where the new
+    one has none), on the keys not in ``keep``."""
+    defaults = default_config()
+    for k in scenario_preset(old):
+        if k not in keep:
+            cfg[k] = defaults[k]
+    for k, v in scenario_preset(new).items():
+        if k not in keep:
+            cfg[k] = v
+
+
 def episode_config(base: dict, options: dict | None) -> tuple[dict, dict]:
     """``(config, extra)`` of one episode: ``base`` overridden by the config keys of
-    ``options`` (validated), and the :data:`RESET_ONLY_KEYS` of ``options``."""
+    ``options`` (validated), and the :data:`RESET_ONLY_KEYS` of ``options``. A ``scenario`` option
+    other than ``base``'s swaps the presets: the old scenario's preset values go back to the
+    defaults and the new scenario's preset applies, on every key that neither the user (at make
+    time) nor ``options`` set."""
     cfg = dict(base)
     extra: dict = {}
     if options:
@@ -273,6 +324,8 @@ def episode_config(base: dict, options: dict | None) -> tuple[dict, dict]:
                 f"reset option(s) {fixed} define the observation/action spaces or the renderer, fixed "
                 f"at make time: got {given}; make a new env with them instead"
             )
+        if "scenario" in options and options["scenario"] != base["scenario"]:
+            _swap_preset(cfg, base["scenario"], options["scenario"], _explicit_keys(base) | set(options))
         for k, v in options.items():
             if k in RESET_ONLY_KEYS:
                 extra[k] = v

@@ -16,6 +16,22 @@ gives the same episode. :func:`make_scenario` is the one entry point:
   (:data:`CROSSING_VARIANTS`, config ``crossing_variant`` 0..4, or ``None`` to draw one)
   differ in crossing angle, crossing point and timing; the room leaves space to avoid.
 * ``"ros:<path to yaml>"`` -- any ROS ``map_server`` map; random reachable start and goal.
+* ``"circle_crossing"`` / ``"square_crossing"`` -- CrowdNav's test scenarios (C. Chen, Y. Liu,
+  S. Kreiss, A. Alahi, "Crowd-Robot Interaction", ICRA 2019; its ``crowd_sim.py``), re-implemented:
+  an open square floor (:func:`~astarlab.envs.maps.open_map`, border walls 3 m and more beyond
+  every start and goal, centred on the origin, so world coordinates are CrowdNav's), the robot
+  starting at ``(0, -r)`` facing its goal ``(0, +r)`` with ``r = crowd_circle_radius`` (4 m).
+  Circle crossing: each person starts at ``r (cos a, sin a)`` plus a uniform noise of
+  ``+-v_pref / 2`` in x and in y (``a`` uniform) and walks to the antipodal point of that start.
+  Square crossing: each person starts on a random side ``s`` (x in ``s [0, w/2]``, y in
+  ``[-w/2, w/2]``, ``w = crowd_square_width``, 10 m) and walks to a uniform point of the other
+  side. Both reject a start (and, in the square, a goal) closer than ``radius + other radius +
+  0.2 m`` (CrowdNav's ``discomfort_dist``, :data:`CROWDNAV_DISCOMFORT_DIST`) to the robot's start
+  or goal and to the people placed before (circle: their starts and goals; square: starts against
+  starts, goals against goals), as CrowdNav does. Routes do not loop: a person stops at the goal
+  (CrowdNav's test phase). :data:`SCENARIO_PRESETS` holds the CrowdNav defaults these scenarios
+  bring (5 people of radius 0.3 m at 1 m/s, ORCA, ignoring the robot, 25 s): the env applies
+  them to every key the user did not set (:func:`astarlab.envs.config.make_config`).
 
 People (:class:`HumanSpec`): routes are planned by
 :class:`~astarlab.envs.people.router.PeopleRouter` on a coarsened copy of the map inflated by
@@ -43,7 +59,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .maps import crossing_map, grid_cache, inflated, lab_map, random_map, ros_map
+from .maps import crossing_map, grid_cache, inflated, lab_map, open_map, random_map, ros_map
 from .people.spawn import BEHAVIOURS, HumanSpec, make_humans, polylines_cross
 
 #: The paper's Table 2 start -> goal pairs in the lab frame, metres. Each point is free
@@ -59,9 +75,12 @@ TABLE2_PAIRS: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = (
 __all__ = [
     "BEHAVIOURS",
     "CROSSING_VARIANTS",
+    "CROWDNAV_DISCOMFORT_DIST",
+    "CROWDNAV_PRESET",
     "HumanSpec",
     "SCENARIOS",
     "SCENARIO_DEFAULTS",
+    "SCENARIO_PRESETS",
     "Scenario",
     "STANDING_ROUTES",
     "TABLE2_PAIRS",
@@ -88,7 +107,28 @@ SCENARIO_DEFAULTS: dict = {
     "human_min_start_distance": 1.5,
     "crossing_variant": None,
     "v_max": 0.5,
+    "crowd_circle_radius": 4.0,
+    "crowd_square_width": 10.0,
 }
+
+#: CrowdNav's discomfort distance (m, surface to surface): its people are placed at least this far
+#: apart, and from the robot's start and goal, beyond touching.
+CROWDNAV_DISCOMFORT_DIST = 0.2
+#: CrowdNav's defaults (its ``env.config``: ``human_num = 5``, humans ``radius = 0.3``, ``v_pref = 1``,
+#: ``policy = orca``, robot ``visible = false``, ``time_limit = 25``). The robot's own speed, radius and
+#: goal tolerance are left to the env's defaults (the paper's robot: 0.5 m/s, 0.2 m); the ``crowdnav``
+#: evaluation suite sets CrowdNav's robot (1 m/s, 0.3 m, reached within its radius) explicitly.
+CROWDNAV_PRESET: dict = {
+    "num_humans": 5,
+    "human_radius": 0.3,
+    "human_speed": (1.0, 1.0),
+    "human_policy": "orca",
+    "humans_react_to_robot": False,
+    "max_episode_seconds": 25.0,
+}
+#: Config values a scenario brings: ``name -> {key: value}``, applied to each key the user did not set
+#: (at make time and in ``reset(options=...)``; :func:`astarlab.envs.config.make_config`).
+SCENARIO_PRESETS: dict = {"circle_crossing": CROWDNAV_PRESET, "square_crossing": CROWDNAV_PRESET}
 
 
 # ----------------------------------------------------------------- data classes
@@ -132,8 +172,12 @@ def _components(grid, radius: float):
 
 
 # ------------------------------------------------------------------ utilities
-def _cfg(config: dict | None) -> dict:
+def _cfg(config: dict | None, name: str = "") -> dict:
+    """The generator's config: :data:`SCENARIO_DEFAULTS`, the scenario's preset for the keys
+    ``config`` lacks, then ``config``'s keys (checked)."""
     cfg = dict(SCENARIO_DEFAULTS)
+    preset = SCENARIO_PRESETS.get(name, {}) if isinstance(name, str) else {}
+    cfg.update({k: v for k, v in preset.items() if k in cfg})
     if config:
         cfg.update({k: v for k, v in config.items() if k in SCENARIO_DEFAULTS})
     lo, hi = (float(v) for v in cfg["human_speed"])
@@ -149,7 +193,7 @@ def _cfg(config: dict | None) -> dict:
         raise ValueError(
             f"human_behaviour must be one of {(*BEHAVIOURS, 'mixed')}, got {cfg['human_behaviour']!r}"
         )
-    for key in ("robot_radius", "human_radius"):
+    for key in ("robot_radius", "human_radius", "crowd_circle_radius", "crowd_square_width"):
         if not float(cfg[key]) > 0:
             raise ValueError(f"{key} must be > 0 m, got {cfg[key]!r}")
     for key in ("safety_margin", "min_goal_distance", "human_min_start_distance"):
@@ -382,9 +426,109 @@ def standing_person(route: int) -> tuple[tuple[float, float, float], tuple[float
     return (sx, sy, math.atan2(gy - sy, gx - sx)), (gx, gy), [HumanSpec(mid, 0.0, "static", loop=False)]
 
 
+# ---- "circle_crossing", "square_crossing": CrowdNav's test scenarios
+#: candidates drawn per person before giving up (the env then warns that fewer people fit)
+CROWDNAV_MAX_TRIES = 2000
+
+
+def _crowdnav_map(cfg, start, goal, square: bool):
+    """The open floor covering the robot's start and goal and the people's starts and goals (the
+    circle with its noise band, or the square), with 3 m to spare."""
+    r = float(cfg["crowd_circle_radius"])
+    people = 0.5 * float(cfg["crowd_square_width"]) if square else r + 0.5 * float(cfg["human_speed"][1])
+    far = max(people, *(abs(float(v)) for v in (*start[:2], *goal[:2])))
+    return open_map(far + 3.0)
+
+
+def _crowdnav_start_goal(cfg, start, goal):
+    r = float(cfg["crowd_circle_radius"])
+    start = (0.0, -r, math.pi / 2) if start is None else _as_pose(start)
+    goal = (0.0, r) if goal is None else _as_xy(goal)
+    return start, goal
+
+
+def _first_clear(cand: np.ndarray, pts: np.ndarray, gap: np.ndarray) -> int:
+    """Index of the first candidate row at least ``gap[j]`` from every ``pts[j]`` (-1 if none)."""
+    if len(pts) == 0:
+        return 0 if len(cand) else -1
+    d = np.hypot(cand[:, None, 0] - pts[None, :, 0], cand[:, None, 1] - pts[None, :, 1])
+    ok = np.flatnonzero((d >= gap[None, :]).all(axis=1))
+    return int(ok[0]) if ok.size else -1
+
+
+def _draw_until_clear(rng, draw, pts: np.ndarray, gap: np.ndarray):
+    """CrowdNav's rejection loop: ``draw(rng)`` candidates one at a time (the generator is consumed
+    exactly as CrowdNav's loop consumes it) until one is clear of ``pts`` by ``gap``; None after
+    :data:`CROWDNAV_MAX_TRIES`."""
+    for _ in range(CROWDNAV_MAX_TRIES):
+        p = draw(rng)
+        if _first_clear(p[None, :], pts, gap) == 0:
+            return p
+    return None
+
+
+def _crowdnav_people(rng, cfg, start, goal, square: bool) -> list[HumanSpec]:
+    """People placed by CrowdNav's ``generate_circle_crossing_human`` / ``generate_square_crossing_human``
+    rules (module docstring); each one's speed is drawn first, uniform in ``human_speed``."""
+    r, w = float(cfg["crowd_circle_radius"]), float(cfg["crowd_square_width"])
+    hr, rr = float(cfg["human_radius"]), float(cfg["robot_radius"])
+    lo, hi = cfg["human_speed"]
+    disc = CROWDNAV_DISCOMFORT_DIST
+    starts, goals = [np.array(start[:2], dtype=float)], [np.array(goal[:2], dtype=float)]
+    radii = [rr]
+    humans: list[HumanSpec] = []
+    for _ in range(int(cfg["num_humans"])):
+        v = float(rng.uniform(lo, hi))
+        gap = hr + np.array(radii) + disc
+        if square:
+            sign = -1.0 if rng.random() > 0.5 else 1.0
+            p = _draw_until_clear(rng, lambda g, s=sign: np.array([g.random() * w * 0.5 * s,
+                                                                  (g.random() - 0.5) * w]),
+                                  np.array(starts), gap)  # fmt: skip
+            q = None if p is None else _draw_until_clear(
+                rng, lambda g, s=sign: np.array([g.random() * w * 0.5 * -s, (g.random() - 0.5) * w]),
+                np.array(goals), gap)  # fmt: skip
+        else:
+            def on_circle(g, v=v):
+                a = g.random() * 2.0 * math.pi
+                nx, ny = (g.random() - 0.5) * v, (g.random() - 0.5) * v
+                return np.array([r * math.cos(a) + nx, r * math.sin(a) + ny])
+
+            p = _draw_until_clear(rng, on_circle, np.concatenate([starts, goals]), np.tile(gap, 2))
+            q = None if p is None else -p
+        if p is None or q is None:
+            break  # no room: fewer people (the env warns)
+        humans.append(HumanSpec(np.stack([p, q]), v, "crossing", loop=False))
+        starts.append(p)
+        goals.append(q)
+        radii.append(hr)
+    return humans
+
+
+def _crowdnav(name: str, square: bool):
+    def make(rng, cfg, start=None, goal=None) -> Scenario:
+        start, goal = _crowdnav_start_goal(cfg, start, goal)
+        grid = _crowdnav_map(cfg, start, goal, square)
+        start, goal = _check_start_goal(grid, start, goal, float(cfg["robot_radius"]))
+        humans = _crowdnav_people(rng, cfg, start, goal, square)
+        meta = {"crowd_circle_radius": float(cfg["crowd_circle_radius"])}
+        if square:
+            meta["crowd_square_width"] = float(cfg["crowd_square_width"])
+        return Scenario(name, grid, start, goal, humans, meta=meta)
+
+    make.__name__ = f"_{name}"
+    return make
+
+
 #: Named generators: ``name -> f(rng, config, start=None, goal=None) -> Scenario``.
 #: ``"ros:<path to yaml>"`` is accepted by :func:`make_scenario` as well.
-SCENARIOS: dict = {"lab": _lab, "random": _random, "crossing": _crossing}
+SCENARIOS: dict = {
+    "lab": _lab,
+    "random": _random,
+    "crossing": _crossing,
+    "circle_crossing": _crowdnav("circle_crossing", square=False),
+    "square_crossing": _crowdnav("square_crossing", square=True),
+}
 
 
 def scenario_names() -> list[str]:
@@ -395,9 +539,11 @@ def make_scenario(name: str, rng=None, config: dict | None = None, *, start=None
     """Generate scenario ``name`` with ``rng`` (a :class:`numpy.random.Generator`).
 
     Args:
-        name: ``"lab"``, ``"random"``, ``"crossing"`` or ``"ros:<path to map yaml>"``.
+        name: ``"lab"``, ``"random"``, ``"crossing"``, ``"circle_crossing"``, ``"square_crossing"``
+            or ``"ros:<path to map yaml>"``.
         rng: the generator (``None``: a fresh unseeded one).
-        config: env config (keys of :data:`SCENARIO_DEFAULTS` are read, others ignored).
+        config: env config (keys of :data:`SCENARIO_DEFAULTS` are read, others ignored; a key it
+            lacks takes the scenario's :data:`SCENARIO_PRESETS` value, else the default).
         start, goal: optional fixed start pose ``(x, y, theta)`` / goal ``(x, y)``; people
             are then placed with respect to them. Checked: inside the map, free after
             inflation by ``robot_radius``.
@@ -410,7 +556,7 @@ def make_scenario(name: str, rng=None, config: dict | None = None, *, start=None
         rng = np.random.default_rng()
     elif not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-    cfg = _cfg(config)
+    cfg = _cfg(config, name)
     if not isinstance(name, str):
         raise ValueError(f"scenario must be a string, one of {scenario_names()}, got {name!r}")
     if name.startswith("ros:"):

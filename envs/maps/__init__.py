@@ -6,6 +6,8 @@ env, the renderer and the scenario generators all load maps through this module.
 * :func:`lab_map` -- the paper's 10 m x 7 m lab (``lab.yaml`` beside this file, written
   by ``scripts/make_lab.py``), loaded once.
 * :func:`crossing_map` -- the 10 m x 6 m room of the ``"crossing"`` scenario, built once.
+* :func:`open_map` -- the open square floor of the CrowdNav scenarios (border walls only), built
+  once per size (:mod:`astarlab.envs.maps.open_space`).
 * :func:`random_map` -- a procedural floor (corridor, rooms, doors, clutter) of the
   ``"random"`` scenario, from a seeded generator (:mod:`astarlab.envs.maps.floor`).
 * :func:`ros_map` -- any ROS ``map_server`` YAML, cached per (resolved path, mtime, size)
@@ -25,8 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from .floor import random_map
+from .open_space import open_map
 
-__all__ = ["crossing_map", "freeze", "grid_cache", "inflated", "lab_map", "random_map", "ros_map"]
+__all__ = ["crossing_map", "freeze", "grid_cache", "inflated", "lab_map", "open_map", "random_map", "ros_map"]
 
 _LAB_GRID = None
 _CROSSING_GRID = None

@@ -207,7 +207,10 @@ class AStarLabEnv(gym.Env):
     Every key of :func:`default_config` is a make kwarg (or pass ``config={...}``):
     ``scenario``, ``num_humans``, ``human_speed``, ``human_radius``, ``human_behaviour``,
     ``humans_react_to_robot``, ``human_min_start_distance``, ``crossing_variant``,
-    ``social_force``, ``safety_margin``, ``min_goal_distance``, ``lidar_beams``,
+    ``social_force``, ``human_policy`` (how people move: ``"social_force"``, Helbing & Molnar's
+    model, the default, or ``"orca"``, van den Berg et al.'s ORCA as CrowdNav's people, with the
+    walls as obstacles and the robot a non-reciprocating neighbour when
+    ``humans_react_to_robot``), ``safety_margin``, ``min_goal_distance``, ``lidar_beams``,
     ``lidar_range``, ``lidar_min_range``, ``lidar_noise``, ``observation`` (``"dict"`` or
     ``"flat"``), ``robot_radius``, ``v_max``,
     ``w_max``, ``a_max``, ``alpha_max``, ``dt``, ``substeps``, ``max_episode_seconds``,
@@ -233,6 +236,8 @@ class AStarLabEnv(gym.Env):
       fields, non-bool ``loop``, waypoints outside the map) with errors naming them.
     * v0 (issue 14, same id; same dynamics, the default observation unchanged): config key
       ``observation="flat"``, one Box of goal, lidar, velocity (:data:`~astarlab.envs.FLAT_ORDER`).
+    * v0 (issue 16, same id; the default dynamics unchanged): config key ``human_policy="orca"``
+      moves the people by ORCA (:mod:`astarlab.envs.people.orca`) instead of the social force.
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 10}
@@ -288,6 +293,7 @@ class AStarLabEnv(gym.Env):
             float(cfg["human_radius"]),
             bool(cfg["humans_react_to_robot"]),
             repr(cfg["social_force"]),
+            str(cfg["human_policy"]),
         )
         if self.world is None or self._world_key != key or self.world.grid is not grid:
             from .world import World
@@ -304,6 +310,7 @@ class AStarLabEnv(gym.Env):
                 human_radius=key[6],
                 humans_react_to_robot=key[7],
                 social_force=cfg["social_force"],
+                human_policy=key[9],
             )
             self._world_key = key
         return self.world

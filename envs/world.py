@@ -46,8 +46,11 @@ People
     positions equal the model's to rounding). People collide only with the robot in
     pymunk (shape filters drop people-wall and people-people pairs; the social force
     keeps them apart). ``humans_react_to_robot=False`` makes the robot invisible to
-    them (CrowdNav's hard case). A person flagged stuck by the model (no progress for
-    ``stuck_time``) is handled by the world's :class:`~astarlab.envs.people.crowd.Crowd`
+    them (CrowdNav's hard case). ``human_policy="orca"`` moves them by ORCA instead
+    (:mod:`astarlab.envs.people.orca`: reciprocal among people, the walls as obstacles, the robot
+    a non-reciprocating neighbour when they react to it; same routes). A person flagged stuck by
+    the model (no progress for ``stuck_time``) is handled by the world's
+    :class:`~astarlab.envs.people.crowd.Crowd`
     (:attr:`World.crowd`, :meth:`Crowd.reroute <astarlab.envs.people.crowd.Crowd.reroute>`):
     a fresh way round whoever blocks it, stepping aside for them, a new goal ("random") or
     turning round; the routes come from the people's
@@ -88,12 +91,15 @@ import numpy as np
 import pymunk
 from numba import njit
 
+from ..planners import rect_obstacles
 from ..planners.checks import check_number
 from ..planners.geometry import wrap_angle
 from .config import check_no_tunnelling
 from .lidar import build_bins, cast_rays_rotated, min_distance_to_rects, point_rect_distance
 from .people import model as people_model
 from .people.crowd import Crowd
+from .people.motion import move_people, people_policy
+from .people.orca import OrcaParams
 from .people.params import SocialForceParams
 from .physics import get_angle, get_velocity, set_velocity
 from .walls import build_walls, merge_rectangles
@@ -176,6 +182,8 @@ class World:
         human_radius: people's disc radius (m).
         humans_react_to_robot: whether the social force includes the robot.
         social_force: :class:`~astarlab.envs.people.params.SocialForceParams` or a dict of overrides.
+        human_policy: how people move: ``"social_force"`` or ``"orca"`` (:mod:`.people.orca`).
+        orca: :class:`~astarlab.envs.people.orca.OrcaParams` or a dict of overrides (``"orca"``).
         bin_size: side (m) of the lidar's acceleration cells; ``None`` picks
             ``max(0.5, 4 * resolution)``.
         boundary_thickness: thickness (m) of the walls added around the map.
@@ -198,6 +206,8 @@ class World:
         human_radius: float = 0.25,
         humans_react_to_robot: bool = True,
         social_force: SocialForceParams | dict | None = None,
+        human_policy: str = "social_force",
+        orca: OrcaParams | dict | None = None,
         bin_size: float | None = None,
         boundary_thickness: float = 0.5,
         always_velocity_func: bool = False,
@@ -217,7 +227,8 @@ class World:
         self.always_velocity_func = bool(always_velocity_func)
         self.social_force = SocialForceParams.from_any(social_force)
         self.social_force.validate()
-        self._sf_params = self.social_force.packed(self.humans_react_to_robot)
+        self.sf_packed = self.social_force.packed(self.humans_react_to_robot)
+        self.human_policy, self.orca, self.orca_packed = people_policy(human_policy, orca)
 
         self._build_static(grid, float(boundary_thickness), bin_size)
         x0, x1, y0, y1 = self.extent
@@ -225,7 +236,7 @@ class World:
         # dynamic state (filled by reset)
         self._at_rest()
         self._vf_on = True
-        self._no_motion = np.zeros((0, 4))
+        self.no_motion = np.zeros((0, 4))
         self._pose = (0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0)
         self.crowd = Crowd(
             grid, self.human_radius, self.social_force, self.humans_react_to_robot, self.robot_radius
@@ -250,6 +261,7 @@ class World:
             bin_size = max(0.5, 4.0 * float(grid.resolution))
         x0, x1, y0, y1 = self.extent
         self.bins = build_bins(self.rects, (x0 - t, y0 - t, x1 + t, y1 + t), bin_size)
+        self.orca_obstacles = rect_obstacles(self.rects)  # the walls as ORCA polygons
 
     # ------------------------------------------------------------ public state
     @property
@@ -446,7 +458,7 @@ class World:
         th_mid = get_angle(body) + 0.5 * self._w * dt
         self._vxy = (self._v * math.cos(th_mid), self._v * math.sin(th_mid))
 
-        motion, nfin = self._move_people(dt)
+        motion, nfin = move_people(self, dt)
         body.angular_velocity = self._w
         h = dt / self.substeps
         step = self.space.step
@@ -497,34 +509,10 @@ class World:
             people_model.HS_R,
         )
 
-    def _move_people(self, dt: float):
-        """Advance the people by ``dt`` (social force) and give their kinematic bodies the
-        step's mean velocity; ``(motion, events)`` of :func:`~.people.model.social_force_step`."""
-        nfin = 0
-        motion = self._no_motion
-        if self.human_bodies:
-            x, y, _ = self._pose
-            motion, nfin = people_model.social_force_step(
-                self.crowd.hs,
-                self.crowd.hi,
-                self.crowd.route_pts,
-                self.time,
-                dt,
-                people_model.integration_steps(self.crowd.hs, dt, self.human_substeps, self.social_force),
-                self._sf_params,
-                x,
-                y,
-                self.robot_radius,
-                self.rects,
-                self.bins.start,
-                self.bins.items,
-                self.bins.geom,
-            )
-            # The kinematic bodies move at the step's mean velocity, so pymunk carries them from
-            # the old to the new position (to rounding, ~1e-15 m) while the robot meets them.
-            for hb, (_, _, vx, vy) in zip(self.human_bodies, motion.tolist()):
-                set_velocity(hb, (vx, vy))
-        return motion, nfin
+    def orca_robot_state(self) -> np.ndarray:
+        """``x, y, vx, vy, radius`` of the robot as the ORCA people see it (the commanded velocity)."""
+        x, y, _ = self._pose
+        return np.array([x, y, self._vxy[0], self._vxy[1], self.robot_radius])
 
     @property
     def router(self):

@@ -22,7 +22,6 @@ Public API (names fixed):
 """
 
 from ._kernels_orca import (
-    keep_right_preference,
     orca_velocity,
     rect_obstacles,
     segment_obstacles,
@@ -54,7 +53,6 @@ __all__ = [
     "astar",
     "costmap_astar",
     "geodesic_distance",
-    "keep_right_preference",
     "line_of_sight",
     "loop_optimize",
     "orca_velocity",

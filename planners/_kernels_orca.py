@@ -46,7 +46,6 @@ from numba import njit
 
 __all__ = [
     "RVO_EPSILON",
-    "keep_right_preference",
     "linear_program1",
     "linear_program2",
     "linear_program3",
@@ -343,7 +342,7 @@ def orca_lines_agents(px, py, vx, vy, r, tau, dt, nbr, resp, nn, lines, n):
 
 @njit(cache=True)
 def orca_velocity(px, py, vx, vy, r, vmax, prefx, prefy, nbr, resp, nn, ov, onext, oprev, edges, ne,
-                  tau, tau_obst, dt, lines, proj):
+                  tau, tau_obst, dt, lines, proj, turn=0.0, slow=0.5):
     """One agent's ORCA velocity (RVO2 ``computeNewVelocity``; vdB11 Sections 4-5).
 
     Args:
@@ -356,6 +355,21 @@ def orca_velocity(px, py, vx, vy, r, vmax, prefx, prefy, nbr, resp, nn, ov, onex
             when already overlapping a neighbour.
         lines, proj: scratch buffers, at least ``ne + nn`` rows of 4 (``lines`` keeps the
             half-planes: obstacle lines first, then one per neighbour).
+        turn, slow: the keep-right deadlock rule (not RVO2; ``turn = 0``, the default, is RVO2):
+            when the ORCA velocity is slower than ``slow`` times ``|v_pref|`` because of the
+            reciprocating neighbours (share < 1: the obstacle half-planes and those of
+            neighbours that do not reciprocate alone would allow that speed), the program is
+            solved again for ``v_pref`` turned clockwise by ``turn`` (rad).
+
+    Why the rule: in an exactly symmetric scene (a head-on pair, a 4-way cross, agents on a
+    circle) the agents start in the cut-off regime of each other's velocity obstacles and, with
+    no inertia, settle at a vertex of the permitted region; there the optimum does not depend on
+    small changes of ``v_pref``, so RVO2's random perturbation of it does not break the symmetry
+    and the agents approach each other ever slower (a test shows the deadlock). Turning the
+    preference by more than the vertex's normal cone (1.2 rad, about 69 deg, in the people's
+    defaults) moves the optimum along the right-hand constraint: everyone steps to their right,
+    a roundabout, like pedestrians keeping right. The half-planes are the same, so the result is
+    still an ORCA velocity.
 
     Returns:
         ``(vx_new, vy_new, n_lines, n_obstacle_lines, feasible)``; ``feasible`` is False when
@@ -363,11 +377,32 @@ def orca_velocity(px, py, vx, vy, r, vmax, prefx, prefy, nbr, resp, nn, ov, onex
     """
     n_obst = orca_lines_obstacles(px, py, vx, vy, r, tau_obst, ov, onext, oprev, edges, ne, lines)
     n = orca_lines_agents(px, py, vx, vy, r, tau, dt, nbr, resp, nn, lines, n_obst)
+    x, y, feasible = _solve(lines, n, n_obst, vmax, prefx, prefy, proj)
+    p2 = prefx * prefx + prefy * prefy
+    if turn != 0.0 and nn > 0 and x * x + y * y < slow * slow * p2:
+        m = n_obst  # the walls and the neighbours that do not reciprocate, in proj
+        for k in range(n):
+            if k < n_obst or resp[k - n_obst] >= 1.0:
+                for c in range(4):
+                    proj[m if k >= n_obst else k, c] = lines[k, c]
+                if k >= n_obst:
+                    m += 1
+        _, ox, oy = linear_program2(proj, m, vmax, prefx, prefy, False)
+        if ox * ox + oy * oy >= slow * slow * p2:  # held up by reciprocating neighbours
+            c, s = math.cos(-turn), math.sin(-turn)
+            qx, qy = c * prefx - s * prefy, s * prefx + c * prefy
+            x, y, feasible = _solve(lines, n, n_obst, vmax, qx, qy, proj)
+    return x, y, n, n_obst, feasible
+
+
+@njit(cache=True)
+def _solve(lines, n, n_obst, vmax, prefx, prefy, proj):
+    """:func:`linear_program2`, then :func:`linear_program3` when infeasible: ``(x, y, feasible)``."""
     fail, x, y = linear_program2(lines, n, vmax, prefx, prefy, False)
     feasible = fail >= n
     if not feasible:
         x, y = linear_program3(lines, n, n_obst, fail, vmax, x, y, proj)
-    return x, y, n, n_obst, feasible
+    return x, y, feasible
 
 
 @njit(cache=True)
@@ -469,24 +504,3 @@ def segment_obstacles(segments) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     idx = np.arange(pts.shape[0])
     other = idx ^ 1
     return _finish(pts, other, other, np.ones(pts.shape[0]))
-
-
-@njit(cache=True)
-def keep_right_preference(prefx, prefy, vx, vy, turn, slow_fraction):
-    """The preferred velocity turned clockwise by ``turn`` (rad) while the agent moves slower than
-    ``slow_fraction`` of it, else unchanged (``turn = 0`` disables the rule).
-
-    Not part of RVO2: a deterministic way out of ORCA's symmetric deadlocks. In an exactly
-    symmetric scene (a head-on pair, a 4-way cross, agents on a circle) the agents start in the
-    cut-off regime of each other's velocity obstacles and, with no inertia, settle at a vertex
-    of the permitted region; there the optimum does not depend on small changes of ``v_pref``,
-    so RVO2's random perturbation of it does not break the symmetry, and the agents approach
-    each other ever slower. Turning the preference by more than the vertex's normal cone (the
-    default 1.2 rad, about 69 deg) moves the optimum along the right-hand constraint: everyone
-    steps to their right, a roundabout, like pedestrians keeping right.
-    """
-    pn = math.sqrt(prefx * prefx + prefy * prefy)
-    if turn == 0.0 or pn <= 1e-9 or vx * vx + vy * vy >= (slow_fraction * pn) ** 2:
-        return prefx, prefy
-    c, s = math.cos(-turn), math.sin(-turn)
-    return c * prefx - s * prefy, s * prefx + c * prefy

@@ -8,8 +8,8 @@ import math
 import numpy as np
 
 DEFAULT_AGENTS = ("improved_astar", "astar", "theta_star", "apf", "ppo")
-SCENARIOS = ("lab", "random", "crossing")
-SUITES = ("quick", "paper", "crowd")
+SCENARIOS = ("lab", "random", "crossing", "circle_crossing", "square_crossing")
+SUITES = ("quick", "paper", "crowd", "crowdnav")
 OUTCOMES = ("success", "collision_obstacle", "collision_human", "timeout")
 
 EPISODE_COLUMNS = (
@@ -17,8 +17,13 @@ EPISODE_COLUMNS = (
     "path_length_m", "turns", "turning_deg", "min_obstacle_dist_m", "min_person_dist_m",
     "time_near_person_s", "optimal_length_m", "spl", "replans", "planning_time_s", "act_time_s",
     "step_wall_ms", "episode_wall_s", "start_x", "start_y", "start_theta", "goal_x", "goal_y", "humans",
-    "error",
+    "error", "min_ttc_s", "intrusions", "intrusion_time_s", "discomfort_steps", "discomfort_freq",
+    "path_irregularity", "jerk",
 )  # fmt: skip
+#: The social metrics of every episode (:mod:`~astarlab.evaluation.metrics`), the last columns of
+#: :data:`EPISODE_COLUMNS` (added by issue 16; the columns before them are unchanged).
+SOCIAL_COLUMNS = ("min_ttc_s", "intrusions", "intrusion_time_s", "discomfort_steps", "discomfort_freq",
+                  "path_irregularity", "jerk")  # fmt: skip
 TIMING_COLUMNS = ("planning_time_s", "act_time_s", "step_wall_ms", "episode_wall_s")
 
 

@@ -17,11 +17,26 @@ from astarlab.agents import make_agent, registry
 from astarlab.agents.registry import agent_params
 
 from .common import EPISODE_COLUMNS, OUTCOMES, EvaluationError, nan_float
-from .metrics import count_turns, cumulative_turning, optimal_length, path_length, spl, time_within
+from .metrics import (
+    count_turns,
+    cumulative_turning,
+    discomfort_steps,
+    mean_jerk,
+    min_time_to_collision,
+    optimal_length,
+    path_irregularity,
+    path_length,
+    person_gaps,
+    personal_space_intrusions,
+    spl,
+    time_within,
+)
 
 DEFAULT_HUMAN_RADIUS = 0.25
 #: The arrays of a recorded trajectory (:func:`run_episode` with ``trajectory=True``).
-TRAJECTORY_KEYS = ("t", "x", "y", "theta", "v", "w", "humans", "d_obs")
+TRAJECTORY_KEYS = ("t", "x", "y", "theta", "v", "w", "humans", "humans_v", "d_obs")
+#: the people's arrays of a trajectory, (N+1, H, 2) each: centres and velocities
+PEOPLE_KEYS = ("humans", "humans_v")
 
 
 def episode_seed(seed: int, index: int) -> int:
@@ -148,14 +163,16 @@ def empty_trajectory() -> dict:
 
 
 def pack_trajectory(traj: dict) -> dict:
-    """Recorded lists as arrays; ``humans`` as one (N+1, H, 2) array, NaN-padded."""
-    out = {k: np.asarray(v, dtype=float) for k, v in traj.items() if k != "humans"}
-    hs = traj["humans"]
-    h = max((len(a) for a in hs), default=0)
-    arr = np.full((len(hs), h, 2), np.nan)
-    for i, a in enumerate(hs):
-        arr[i, : len(a)] = a
-    out["humans"] = arr
+    """Recorded lists as arrays; ``humans`` and ``humans_v`` (when present) as (N+1, H, 2) arrays,
+    NaN-padded."""
+    out = {k: np.asarray(v, dtype=float) for k, v in traj.items() if k not in PEOPLE_KEYS}
+    for key in (k for k in PEOPLE_KEYS if k in traj):
+        hs = traj[key]
+        h = max((len(a) for a in hs), default=0)
+        arr = np.full((len(hs), h, 2), np.nan)
+        for i, a in enumerate(hs):
+            arr[i, : len(a)] = a
+        out[key] = arr
     return out
 
 
@@ -201,7 +218,11 @@ class _Episode:
         traj["theta"].append(float(pose[2]))
         traj["v"].append(float(vel[0]))
         traj["w"].append(float(vel[1]))
-        traj["humans"].append(np.array(u.human_positions(), dtype=float).reshape(-1, 2))
+        pos = np.array(u.human_positions(), dtype=float).reshape(-1, 2)
+        traj["humans"].append(pos)
+        vel = getattr(getattr(u, "world", None), "human_velocities", None)  # the harness may read people
+        vel = np.full_like(pos, np.nan) if vel is None else np.array(vel, dtype=float).reshape(-1, 2)
+        traj["humans_v"].append(vel if vel.shape == pos.shape else np.full_like(pos, np.nan))
         traj["d_obs"].append(nan_float(info.get("min_obstacle_distance")))
 
     def start(self, spec: AgentSpec, seed: int, reset_options: dict | None):
@@ -289,8 +310,7 @@ def _fill_metrics(row: dict, traj: dict, env) -> None:
     row["turning_deg"] = math.degrees(cumulative_turning(th))
     d_obs = np.asarray(traj["d_obs"], dtype=float)
     row["min_obstacle_dist_m"] = float(np.nanmin(d_obs)) if np.isfinite(d_obs).any() else None
-    hum = (pack_trajectory({"humans": traj["humans"]})["humans"] if isinstance(traj["humans"], list)
-           else traj["humans"])  # fmt: skip
+    hum = _people_array(traj, "humans")
     rr, hr = env_robot_radius(env), env_human_radius(env)
     if hum.shape[1] > 0:
         d = np.hypot(hum[..., 0] - xy[:, None, 0], hum[..., 1] - xy[:, None, 1]) - rr - hr
@@ -300,6 +320,7 @@ def _fill_metrics(row: dict, traj: dict, env) -> None:
     else:
         row["min_person_dist_m"] = None
         row["time_near_person_s"] = 0.0
+    _fill_social(row, traj, t, xy, th, hum, rr + hr)
     if row["goal_x"] is not None:
         try:
             opt = optimal_length(env.unwrapped.static_map, xy[0], (row["goal_x"], row["goal_y"]), rr)
@@ -307,6 +328,28 @@ def _fill_metrics(row: dict, traj: dict, env) -> None:
             opt = math.nan
         row["optimal_length_m"] = opt
         row["spl"] = spl(row["success"], opt, row["path_length_m"]) if row["outcome"] != "error" else None
+
+
+def _people_array(traj: dict, key: str) -> np.ndarray:
+    """``traj[key]`` as an (N+1, H, 2) array (recorded lists packed; absent: NaN like ``humans``)."""
+    if key not in traj:
+        return np.full_like(_people_array(traj, "humans"), np.nan)
+    v = traj[key]
+    return pack_trajectory({key: v})[key] if isinstance(v, list) else np.asarray(v, dtype=float)
+
+
+def _fill_social(row: dict, traj: dict, t, xy, th, hum, radius: float) -> None:
+    """The social metrics (:data:`~astarlab.evaluation.common.SOCIAL_COLUMNS`) of the recorded states."""
+    vel = _people_array(traj, "humans_v")
+    if hum.shape[1] > 0 and np.isnan(vel).all() and len(t) > 1:  # no recorded velocities: differences
+        vel = np.gradient(hum, t, axis=0)
+    row["min_ttc_s"] = min_time_to_collision(xy, th, np.asarray(traj["v"], dtype=float), hum, vel, radius)
+    row["intrusions"], row["intrusion_time_s"] = personal_space_intrusions(person_gaps(xy, hum, radius), t)
+    row["discomfort_steps"], steps = discomfort_steps(xy, hum, radius)
+    row["discomfort_freq"] = row["discomfort_steps"] / steps if steps else 0.0
+    goal = (row["goal_x"], row["goal_y"])
+    row["path_irregularity"] = path_irregularity(xy, th, goal) if goal[0] is not None else None
+    row["jerk"] = mean_jerk(xy, t)
 
 
 def run_episode(
@@ -331,7 +374,8 @@ def run_episode(
         config: extra env config keys.
         options: ``env.reset(options=...)`` overrides (e.g. ``start``, ``goal``, ``humans``).
         trajectory: also return the recorded trajectory ``(row, traj)``; ``traj`` has arrays
-            ``t, x, y, theta, v, w, d_obs`` (N+1) and ``humans`` (N+1, H, 2).
+            ``t, x, y, theta, v, w, d_obs`` (N+1), ``humans`` and ``humans_v`` (N+1, H, 2: the
+            people's centres and velocities).
         video: a file path: also write the episode as an mp4 there (``rgb_array`` frames at the env's
             ``render_fps``, the agent's planned path drawn; :mod:`~astarlab.evaluation.video`); the
             row is the same as without it.

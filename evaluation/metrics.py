@@ -290,3 +290,150 @@ def optimal_length(grid, start_xy, goal_xy, robot_radius: float) -> float:
     total = np.where(np.isfinite(sub), sub + extra, np.inf)
     return float(np.min(total)) if total.size else math.inf
 
+
+
+# ======================================================================================== social metrics
+PERSONAL_SPACE = 0.45  # m, surface to surface: Hall's intimate zone (Hall, "The Hidden Dimension", 1966)
+DISCOMFORT_DIST = 0.2  # m, surface to surface: CrowdNav's discomfort_dist (Chen et al., ICRA 2019)
+
+
+def time_to_collision(rel_pos, rel_vel, radius) -> np.ndarray:
+    """Constant-velocity time to collision (s) of discs with summed radius ``radius`` (m).
+
+    ``rel_pos`` / ``rel_vel`` (``(..., 2)``): the other disc's position and velocity relative to this
+    one. The time is the smallest ``tau >= 0`` with ``|rel_pos + tau rel_vel| = radius``, the closed
+    form of the ray--disc intersection: with ``a = v.v``, ``b = p.v``, ``c = p.p - radius^2``,
+    ``tau = (-b - sqrt(b^2 - a c)) / a`` when the discs close in (``b < 0``) and the ray meets the
+    disc (``b^2 - a c >= 0``); ``0`` when they already overlap (``c <= 0``); ``inf`` otherwise
+    (no relative motion, moving apart, or passing clear). NaN inputs give ``inf``.
+    """
+    p = np.asarray(rel_pos, dtype=float)
+    v = np.asarray(rel_vel, dtype=float)
+    a = np.sum(v * v, axis=-1)
+    b = np.sum(p * v, axis=-1)
+    c = np.sum(p * p, axis=-1) - float(radius) ** 2
+    disc = b * b - a * c
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tau = (-b - np.sqrt(np.where(disc >= 0, disc, 0.0))) / a
+    hit = (a > 0) & (b < 0) & (disc >= 0)
+    out = np.where(hit, np.maximum(tau, 0.0), np.inf)
+    return np.where(c <= 0, 0.0, np.where(np.isnan(out), np.inf, out))
+
+
+def min_time_to_collision(xy, theta, v, humans, human_vel, radius) -> float:
+    """Minimum over the recorded states and the people of :func:`time_to_collision` (s; ``inf`` when the
+    robot is never on a collision course).
+
+    ``xy`` (N+1, 2), ``theta``, ``v`` (N+1): the robot's states, its velocity ``v (cos theta, sin
+    theta)``; ``humans`` / ``human_vel`` (N+1, H, 2): the people's centres and velocities (NaN rows:
+    no person); ``radius``: robot radius + person radius. The collision-course measure of van den Berg
+    et al. (ORCA's time horizon, ISRR 2011) as used for social navigation (e.g. Kästner et al.,
+    arena-rosnav, 2022).
+    """
+    h = np.asarray(humans, dtype=float)
+    if h.ndim != 3 or h.shape[1] == 0:
+        return math.inf
+    p = np.asarray(xy, dtype=float).reshape(-1, 2)
+    th = np.asarray(theta, dtype=float).ravel()
+    sp = np.asarray(v, dtype=float).ravel()
+    rv = np.column_stack([sp * np.cos(th), sp * np.sin(th)])
+    tau = time_to_collision(h - p[:, None, :], np.asarray(human_vel, dtype=float) - rv[:, None, :], radius)
+    tau = np.where(np.isnan(h[..., 0]), np.inf, tau)
+    return float(np.min(tau)) if tau.size else math.inf
+
+
+def person_gaps(xy, humans, radius) -> np.ndarray:
+    """Surface distances (N+1, H) from the robot to each person: centre distance minus ``radius``
+    (robot + person radius); ``inf`` where a person is absent (NaN)."""
+    h = np.asarray(humans, dtype=float)
+    p = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if h.ndim != 3 or h.shape[1] == 0:
+        return np.full((len(p), 0), np.inf)
+    d = np.hypot(h[..., 0] - p[:, None, 0], h[..., 1] - p[:, None, 1]) - float(radius)
+    return np.where(np.isnan(d), np.inf, d)
+
+
+def personal_space_intrusions(gaps, times=None, personal_space: float = PERSONAL_SPACE, *,
+                              dt: float = 0.1) -> tuple[int, float]:  # fmt: skip
+    """``(count, duration in s)`` of the robot's intrusions into the people's personal space.
+
+    ``gaps`` (N+1, H): robot-to-person surface distances per recorded state (:func:`person_gaps`).
+    Person ``j``'s space is intruded in state ``k`` when ``gaps[k, j] < personal_space`` (default
+    0.45 m, Hall's intimate zone). The count is the number of entries summed over people (a state
+    inside that follows one outside, or the first state when it is already inside); the duration
+    sums over people the steps that end inside (:func:`time_within` per person, person-seconds:
+    two people intruded at once count twice).
+    """
+    g = np.asarray(gaps, dtype=float)
+    if g.ndim != 2 or g.shape[1] == 0 or g.shape[0] == 0:
+        return 0, 0.0
+    inside = g < float(personal_space)
+    entries = int(inside[0].sum() + np.sum(inside[1:] & ~inside[:-1]))
+    if g.shape[0] < 2:
+        return entries, 0.0
+    dts = _step_durations(g.shape[0] - 1, times, dt)
+    return entries, float(np.sum(dts[:, None] * inside[1:]))
+
+
+def discomfort_steps(xy, humans, radius, discomfort_dist: float = DISCOMFORT_DIST) -> tuple[int, int]:
+    """``(too-close steps, steps)``: CrowdNav's discomfort count of one episode.
+
+    Step ``k`` (state ``k`` to ``k+1``) is too close when, for some person, the closest surface
+    distance along the step -- the relative position moving linearly from state ``k`` to ``k+1``
+    (CrowdNav's ``point_to_segment_dist`` of the relative motion to the origin) minus ``radius`` --
+    is below ``discomfort_dist`` (0.2 m). The discomfort frequency is the first over the second
+    (:func:`discomfort_frequency`); over a run CrowdNav divides the total of too-close steps by the
+    total of steps. CrowdNav does not flag the step that ends an episode; here every step counts.
+    """
+    h = np.asarray(humans, dtype=float)
+    p = np.asarray(xy, dtype=float).reshape(-1, 2)
+    steps = max(0, len(p) - 1)
+    if h.ndim != 3 or h.shape[1] == 0 or steps == 0:
+        return 0, steps
+    rel = h - p[:, None, :]
+    a, b = rel[:-1], rel[1:]
+    seg = b - a
+    L2 = np.sum(seg * seg, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.clip(np.where(L2 > 0, -np.sum(a * seg, axis=-1) / L2, 0.0), 0.0, 1.0)
+    closest = np.hypot(a[..., 0] + u * seg[..., 0], a[..., 1] + u * seg[..., 1]) - float(radius)
+    close = np.where(np.isnan(closest), False, closest < float(discomfort_dist))
+    return int(np.sum(close.any(axis=1))), steps
+
+
+def discomfort_frequency(xy, humans, radius, discomfort_dist: float = DISCOMFORT_DIST) -> float:
+    """Share of the episode's steps that are too close (:func:`discomfort_steps`; 0 without steps)."""
+    k, n = discomfort_steps(xy, humans, radius, discomfort_dist)
+    return k / n if n else 0.0
+
+
+def path_irregularity(xy, theta, goal_xy) -> float:
+    """Path irregularity (rad/m) of Guzzi et al. ("Human-friendly robot navigation in dynamic
+    environments", ICRA 2013): the robot's rotation in excess of the rotation needed to face the goal,
+    per metre driven -- ``max(0, sum_k |wrap(theta_{k+1} - theta_k)| - |wrap(atan2(goal - p_0) -
+    theta_0)|) / path length``. NaN when the robot did not move."""
+    p = np.asarray(xy, dtype=float).reshape(-1, 2)
+    th = np.asarray(theta, dtype=float).ravel()
+    length = path_length(p)
+    if len(p) < 2 or length <= 0:
+        return math.nan
+    g = np.asarray(goal_xy, dtype=float).ravel()
+    need = abs(float(wrap_angle(math.atan2(g[1] - p[0, 1], g[0] - p[0, 0]) - th[0])))
+    return max(0.0, cumulative_turning(th) - need) / length
+
+
+def mean_jerk(xy, times=None, *, dt: float = 0.1) -> float:
+    """Mean magnitude (m/s^3) of the third derivative of the robot's position, by finite differences:
+    ``6 x[t_k, t_{k+1}, t_{k+2}, t_{k+3}]`` (divided differences; ``(x_{k+3} - 3 x_{k+2} + 3 x_{k+1} -
+    x_k) / dt^3`` for evenly spaced states), averaged over the windows of four consecutive states.
+    NaN with fewer than four states."""
+    p = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if len(p) < 4:
+        return math.nan
+    t = np.arange(len(p)) * float(dt) if times is None else np.asarray(times, dtype=float).ravel()
+    if len(t) != len(p):
+        raise ValueError(f"times must have one entry per recorded state ({len(p)}), got {len(t)}")
+    f = p
+    for order in (1, 2, 3):
+        f = (f[1:] - f[:-1]) / (t[order:] - t[:-order])[:, None]
+    return float(np.mean(np.hypot(f[:, 0], f[:, 1]) * 6.0))

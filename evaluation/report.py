@@ -1,5 +1,10 @@
 """Result files (``episodes.csv``/``.json``, ``summary.md``/``.json``) and plots (``trajectories.png``,
-``metrics.png``). Matplotlib is imported only when a figure is drawn."""
+``metrics.png``). Matplotlib is imported only when a figure is drawn.
+
+``summary.md`` holds the per-agent summary, then the social metrics (:func:`social_summary`: mean and
+95 % bootstrap interval of each :data:`~astarlab.evaluation.common.SOCIAL_COLUMNS` column) and, for the
+CrowdNav scenarios, a ``## CrowdNav`` section in CrowdNav's terms (:func:`crowdnav_summary`);
+``summary.json`` has them under ``"social"`` and ``"crowdnav"``."""
 
 from __future__ import annotations
 
@@ -12,8 +17,82 @@ from pathlib import Path
 import numpy as np
 
 from .common import EPISODE_COLUMNS, OUTCOMES, finite_or_none, nan_float
-from .stats import SUMMARY_HEADERS
+from .stats import SUMMARY_HEADERS, bootstrap_ci, wilson_ci
 from .table import Table
+
+#: The social columns of the summary (:func:`social_summary`) and their headers.
+SOCIAL_HEADERS = {
+    "agent": "agent",
+    "min_ttc_s": "min TTC [s]",
+    "intrusions": "intrusions",
+    "intrusion_time_s": "intrusion [s]",
+    "discomfort_freq": "discomfort",
+    "path_irregularity": "path irreg. [rad/m]",
+    "jerk": "jerk [m/s³]",
+}
+SOCIAL_FORMATS = {"min_ttc_s": ".2f", "intrusions": ".2f", "intrusion_time_s": ".1f",
+                  "discomfort_freq": ".3f", "path_irregularity": ".3f", "jerk": ".2f"}  # fmt: skip
+#: The scenarios whose summary also gets the ``## CrowdNav`` section.
+CROWDNAV_SCENARIOS = ("circle_crossing", "square_crossing")
+CROWDNAV_HEADERS = {
+    "agent": "agent",
+    "episodes": "n",
+    "success": "success",
+    "collision": "collision",
+    "timeout": "timeout",
+    "nav_time_s": "nav. time [s]",
+    "discomfort": "discomfort freq.",
+}
+CROWDNAV_FORMATS = {"success": ".2f", "collision": ".2f", "timeout": ".2f", "nav_time_s": ".2f",
+                    "discomfort": ".3f"}  # fmt: skip
+
+
+def _agents(rows, agents):
+    return list(agents) if agents is not None else list(dict.fromkeys(r["agent"] for r in rows))
+
+
+def social_summary(rows: Sequence[dict], agents: Sequence[str] | None = None) -> Table:
+    """Per agent, the mean and 95 % bootstrap interval of each social metric over its episodes that did
+    not error. ``min_ttc_s`` averages the episodes with a finite minimum (an episode never on a
+    collision course has ``inf``, dropped like every non-finite value); ``min_ttc_n`` counts them."""
+    out = []
+    for a in _agents(rows, agents):
+        ok = [r for r in rows if r["agent"] == a and r["outcome"] != "error"]
+        row = {"agent": a}
+        for key in SOCIAL_FORMATS:
+            vals = [nan_float(r.get(key)) for r in ok]
+            row[key], row[key + "_lo"], row[key + "_hi"] = bootstrap_ci(vals)
+        row["min_ttc_n"] = sum(math.isfinite(nan_float(r.get("min_ttc_s"))) for r in ok)
+        out.append(row)
+    return Table(out, list(SOCIAL_HEADERS), SOCIAL_HEADERS, title="social metrics (mean [95 % CI])",
+                 formats=SOCIAL_FORMATS)  # fmt: skip
+
+
+def crowdnav_summary(rows: Sequence[dict], agents: Sequence[str] | None = None) -> Table:
+    """Per agent, CrowdNav's test report (its ``explorer.run_k_episodes``): success, collision (with a
+    person or a wall) and timeout rates with Wilson intervals, the mean navigation time over the
+    successes (bootstrap interval) and the discomfort frequency -- the run's too-close steps over its
+    steps, both summed over the episodes (:func:`~astarlab.evaluation.metrics.discomfort_steps`)."""
+    out = []
+    for a in _agents(rows, agents):
+        eps = [r for r in rows if r["agent"] == a]
+        n = len(eps)
+        row = {"agent": a, "episodes": n}
+        counts = {"success": ("success",), "collision": ("collision_human", "collision_obstacle"),
+                  "timeout": ("timeout",)}  # fmt: skip
+        for key, outcomes in counts.items():
+            p, lo, hi = wilson_ci(sum(r["outcome"] in outcomes for r in eps), n)
+            row[key], row[key + "_lo"], row[key + "_hi"] = p, lo, hi
+        succ = [nan_float(r.get("time_to_goal_s")) for r in eps if r["outcome"] == "success"]
+        row["nav_time_s"], row["nav_time_s_lo"], row["nav_time_s_hi"] = bootstrap_ci(succ)
+        ok = [r for r in eps if r["outcome"] != "error"]
+        steps = sum(int(r.get("steps") or 0) for r in ok)
+        close = sum(int(r.get("discomfort_steps") or 0) for r in ok)
+        row["discomfort"] = close / steps if steps else math.nan
+        out.append(row)
+    return Table(out, list(CROWDNAV_HEADERS), CROWDNAV_HEADERS, formats=CROWDNAV_FORMATS,
+                 title="CrowdNav's terms: rates [95 % Wilson], navigation time over successes, discomfort "
+                       "frequency = too-close steps / steps")  # fmt: skip
 
 
 # ============================================================================================== writing
@@ -79,10 +158,35 @@ def write_results(out: Path, rows: Sequence[dict], table: Table, meta: dict | No
                              for oc in (*OUTCOMES, "error"))
         for a in dict.fromkeys(r["agent"] for r in rows)
     )  # fmt: skip
-    body = table.to_markdown() + "\n\n" + counts + "\n" + errors_markdown(rows)
+    agents = [r["agent"] for r in table.rows]
+    social = social_summary(rows, agents)
+    body = table.to_markdown() + "\n\n" + counts + "\n" + _social_markdown(social)
+    summary = {"meta": jsonable(meta or {}), "rows": jsonable(table.rows), "social": jsonable(social.rows)}
+    if (meta or {}).get("scenario") in CROWDNAV_SCENARIOS:
+        crowdnav = crowdnav_summary(rows, agents)
+        body += _crowdnav_markdown(crowdnav, meta)
+        summary["crowdnav"] = jsonable(crowdnav.rows)
+    body += errors_markdown(rows)
     (out / "summary.md").write_text(head + body)
-    summary = {"meta": jsonable(meta or {}), "rows": jsonable(table.rows)}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
+
+
+def _social_markdown(social: Table) -> str:
+    return (
+        "\n## Social metrics\n\nMinimum time to collision (constant velocities; mean over the episodes with "
+        "one), personal-space intrusions (entries and person-seconds within 0.45 m), discomfort "
+        "frequency (share of steps within 0.2 m), path irregularity and jerk; definitions in "
+        "`astarlab.evaluation.metrics`.\n\n" + social.to_markdown() + "\n"
+    )
+
+
+def _crowdnav_markdown(crowdnav: Table, meta: dict) -> str:
+    cfg = meta.get("config") or {}
+    robot = ", ".join(f"{k} {cfg[k]}" for k in ("v_max", "robot_radius", "goal_tolerance") if k in cfg)
+    return (
+        f"\n## CrowdNav\n\n{crowdnav.title} ({meta.get('scenario')}"
+        + (f"; robot: {robot}" if robot else "") + ").\n\n" + crowdnav.to_markdown() + "\n"
+    )
 
 
 # ================================================================================================ plots
@@ -169,23 +273,29 @@ def plot_trajectories(path, rows, trajs, grid, agents) -> None:
 
 
 def plot_metrics(path, table: Table) -> None:
-    """Bar charts (with 95 % intervals) of the main summary metrics."""
+    """Bar charts (with 95 % intervals) of the main summary metrics and, in the last two rows, of the
+    social metrics of the table's episodes (:func:`social_summary`)."""
     plt = Figures
     keys = ["success", "collision_obstacle", "collision_human", "spl", "time_to_goal_s", "path_length_m",
             "turns", "min_person_dist_m", "time_near_person_s"]  # fmt: skip
-    fig, axes = plt.subplots(3, 3, figsize=(12, 8.5))
+    social = social_summary(table.episodes, [r["agent"] for r in table.rows]).rows if table.episodes else []
+    fig, axes = plt.subplots(5, 3, figsize=(12, 14))
     labels = [r["agent"] for r in table.rows]
     x = np.arange(len(labels))
-    for ax, k in zip(axes.flat, keys):
-        m = np.array([nan_float(r.get(k)) for r in table.rows])
-        lo = np.array([nan_float(r.get(k + "_lo")) for r in table.rows])
-        hi = np.array([nan_float(r.get(k + "_hi")) for r in table.rows])
+    panels = [(k, table.rows, SUMMARY_HEADERS.get(k, k)) for k in keys]
+    panels += [(k, social, SOCIAL_HEADERS[k]) for k in SOCIAL_FORMATS] if social else []
+    for ax, (k, src, title) in zip(axes.flat, panels):
+        m = np.array([nan_float(r.get(k)) for r in src])
+        lo = np.array([nan_float(r.get(k + "_lo")) for r in src])
+        hi = np.array([nan_float(r.get(k + "_hi")) for r in src])
         err = np.vstack([np.where(np.isfinite(lo), m - lo, 0), np.where(np.isfinite(hi), hi - m, 0)])
         ax.bar(x, np.nan_to_num(m), yerr=np.clip(np.nan_to_num(err), 0, None), capsize=3, color="tab:blue",
                alpha=0.8)  # fmt: skip
-        ax.set_title(SUMMARY_HEADERS.get(k, k), fontsize=9)
+        ax.set_title(title, fontsize=9)
         ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
         ax.tick_params(axis="y", labelsize=7)
+    for ax in list(axes.flat)[len(panels) :]:
+        ax.axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

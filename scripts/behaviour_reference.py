@@ -6,7 +6,8 @@
 What is compared:
 
 * the quick suite (``make demo``'s job: 5 agents x 20 lab episodes, 5 people, seed 0) -- every column
-  of ``episodes.csv`` except the wall-clock ones (``astarlab.evaluate.TIMING_COLUMNS``);
+  of ``episodes.csv`` except the wall-clock ones (``astarlab.evaluate.TIMING_COLUMNS``) and the social
+  metrics added by issue 16 (``astarlab.evaluation.common.SOCIAL_COLUMNS``, which the reference predates);
 * the paper suite (``make paper``) -- the per-run rows the same way, and ``TABLES.md`` with its two
   wall-clock statements (the run time in the header and the "make paper <= 2 min" goal) blanked.
 
@@ -40,10 +41,12 @@ def _tables_text(md: str) -> str:
 
 def _rows(path: Path) -> tuple[list[str], list[dict]]:
     from astarlab.evaluate import TIMING_COLUMNS
+    from astarlab.evaluation.common import SOCIAL_COLUMNS
 
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
-        keep = [c for c in reader.fieldnames or [] if c not in TIMING_COLUMNS]
+        skip = set(TIMING_COLUMNS) | set(SOCIAL_COLUMNS)
+        keep = [c for c in reader.fieldnames or [] if c not in skip]
         return keep, [{k: r[k] for k in keep} for r in reader]
 
 

@@ -322,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --backend ray: a running cluster's address (host:port or 'auto'; default: a local Ray)",
     )  # fmt: skip
     p.add_argument("--out", default=None, help="output folder (default results/<suite or scenario>)")
-    p.add_argument("--suite", choices=SUITES, default=None, help="quick | paper | crowd")
+    p.add_argument("--suite", choices=SUITES, default=None, help="quick | paper | crowd | crowdnav")
     p.add_argument(
         "--suite-file", default=None, metavar="FILE.yaml",
         help="run the suite file's runs (agents, scenarios, people, episodes, seeds, config, out)",
@@ -373,7 +373,18 @@ def _main_paper(args, params: dict | None = None) -> list[dict]:
 
 
 def _main_run(args) -> Table:
-    base = {"quick": QUICK, "crowd": CROWD}.get(args.suite, {})
+    from astarlab.evaluation.suites import MULTI_RUN_SUITES, run_suite
+
+    if args.suite in MULTI_RUN_SUITES:  # crowd, crowdnav: several runs, each into <out>/<run>/
+        if args.scenario is not None:
+            names = ", ".join(r["name"] for r in MULTI_RUN_SUITES[args.suite])
+            raise EvaluationError(f"--suite {args.suite} fixes its scenarios (runs {names}); drop --scenario")
+        return run_suite(args.suite, seed=args.seed, workers=args.workers, out=args.out, agents=args.agents,
+                         episodes=args.episodes, humans=args.humans, progress=not args.no_progress,
+                         plots=not args.no_plots, episode_timeout=args.episode_timeout or None,
+                         resume=args.resume, video=args.video, backend=args.backend,
+                         ray_address=args.ray_address)  # fmt: skip
+    base = {"quick": QUICK, "crowd": CROWD}.get(args.suite, {})  # crowd (a tuple of runs): handled above
     agents = args.agents or list(base.get("agents", DEFAULT_AGENTS))
     scenario = args.scenario or base.get("scenario", "lab")
     episodes = args.episodes or base.get("episodes", 20)

@@ -293,3 +293,69 @@ def test_gymnasium_check_env(name):
         check_env(env.unwrapped)
     env.close()
     assert not [str(w.message) for w in rec]
+
+
+# ------------------------------------------------------------------ the crowdnav and crowd suites
+def _shipped_runs(monkeypatch):
+    """The shipped several-run suites, read with the circle/square scenarios accepted by the suite-file
+    reader (``envs.suite_file.BASE_SCENARIOS``; a no-op once it lists them)."""
+    from astarlab.envs import suite_file as env_suite_file
+    from astarlab.evaluation import suites
+
+    names = tuple(dict.fromkeys((*env_suite_file.BASE_SCENARIOS, *CROWD)))
+    monkeypatch.setattr(env_suite_file, "BASE_SCENARIOS", names)
+    runs = {name: suites.builtin_runs(name) for name in ("crowd", "crowdnav")}
+    monkeypatch.setattr(suites, "MULTI_RUN_SUITES", runs)
+    monkeypatch.setattr(suites, "_UNREADABLE", {})
+    return runs
+
+
+def test_the_shipped_crowdnav_and_crowd_suites(monkeypatch):
+    from astarlab.evaluation.suite_file import shipped_file, validate_suite_file
+
+    runs = _shipped_runs(monkeypatch)
+    assert validate_suite_file(shipped_file("crowdnav")) == [] == validate_suite_file(shipped_file("crowd"))
+    fast, slow = runs["crowdnav"]
+    for r, v in ((fast, 1.0), (slow, 0.5)):
+        assert (r["scenario"], r["episodes"], r["humans"], r["seed"]) == ("circle_crossing", 500, 5, 0)
+        assert r["config"] == {"v_max": v, "robot_radius": 0.3, "goal_tolerance": 0.3}
+        (agent,) = r["agents"]
+        assert agent["name"] == "improved_astar" and agent["params"].get("desired_linear_vel", 0.5) == v
+    lab, circle = runs["crowd"]
+    assert (lab["scenario"], lab["humans"], lab["episodes"], lab.get("config")) == ("lab", 10, 100, None)
+    assert (circle["scenario"], circle["episodes"]) == ("circle_crossing", 100)
+    assert lab["agents"] == circle["agents"] == ev_default_agents()
+
+
+def ev_default_agents():
+    from astarlab.evaluation.common import DEFAULT_AGENTS
+
+    return DEFAULT_AGENTS
+
+
+def test_suite_crowdnav_runs_from_the_command_line(monkeypatch, tmp_path, capsys):
+    from astarlab import evaluate as ev
+
+    _shipped_runs(monkeypatch)
+    out = tmp_path / "cn"
+    argv = ["--suite", "crowdnav", "--agents", "apf", "--episodes", "2", "--out", str(out), "--no-plots",
+            "--no-progress", "--episode-timeout", "0"]  # fmt: skip
+    assert ev.main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "| v1.0 | apf |" in printed and "| v0.5 | apf |" in printed
+    for run in ("v1.0", "v0.5"):
+        md = (out / run / "summary.md").read_text()
+        assert "## Social metrics" in md and "## CrowdNav" in md
+        import json
+
+        summary = json.loads((out / run / "summary.json").read_text())
+        (cn,) = summary["crowdnav"]
+        rows = json.loads((out / run / "episodes.json").read_text())
+        assert len(rows) == 2 and all(r["scenario"] == "circle_crossing" for r in rows)
+        assert cn["success"] == sum(r["outcome"] == "success" for r in rows) / 2
+        steps = sum(r["steps"] for r in rows)
+        assert cn["discomfort"] == pytest.approx(sum(r["discomfort_steps"] for r in rows) / steps)
+    top = (out / "summary.md").read_text()
+    assert top.count("### CrowdNav") == 2 and "## v1.0" in top and "## v0.5" in top
+    assert ev.main(["--suite", "crowdnav", "--scenario", "lab", "--out", str(tmp_path / "x")]) == 2
+    assert "fixes its scenarios" in capsys.readouterr().err

@@ -17,7 +17,8 @@ from every static obstacle. The path's first point is the pose itself.
 
 * ``"pure_pursuit"`` (default) -- regulated pure pursuit with rotate-to-heading
   (:mod:`astarlab.agents.controller`; every :class:`~astarlab.agents.controller.RPPParams`
-  name is a parameter of this agent).
+  name is a parameter of this agent; ``desired_linear_vel`` defaults to the env's ``v_max``, so a
+  faster robot -- CrowdNav's 1 m/s -- cruises at its own top speed).
 * ``"stop_and_turn"`` -- the paper's motion (:mod:`astarlab.agents.stop_and_turn`): collinear
   vertices of the path are merged (within ``collinear_tolerance``, 0.01 m), then the robot
   turns in place towards the next vertex (at up to ``rotate_to_heading_angular_vel``, the
@@ -140,6 +141,7 @@ HOLD = "hold"  # a hit in the footprint's way: hold, turning in place towards th
 
 _RPP_DEFAULTS = {name: getattr(RPPParams(), name) for name in RPPParams.names()}
 del _RPP_DEFAULTS["arc_clearance"]  # default depends on the robot radius and margin (see PARAMS)
+_RPP_DEFAULTS["desired_linear_vel"] = None  # default: the env's v_max (see PARAMS)
 
 
 class PlannerAgent(RoutePlanning, Agent):
@@ -199,6 +201,7 @@ class PlannerAgent(RoutePlanning, Agent):
         "plan_kwargs": Kind((dict,), "a dict of astarlab.planners.plan options", optional=True),
         "arc_clearance": Number(minimum=0, optional=True),
         "static_match_dist": Number(minimum=0, optional=True),
+        "desired_linear_vel": Number(minimum=0, strict=True, optional=True),
         "local_replan": Flag(),
         "seed": Seed,
     }
@@ -212,6 +215,7 @@ class PlannerAgent(RoutePlanning, Agent):
             _check_plan_kwargs(self.method, p["plan_kwargs"])
         rpp = {k: p[k] for k in _RPP_DEFAULTS}
         rpp["arc_clearance"] = 0.0  # set at reset, once the robot radius is known
+        rpp["desired_linear_vel"] = rpp["desired_linear_vel"] or 1.0  # set at reset (env's v_max if None)
         self._rpp_params = RPPParams(**rpp)
         self._costmap: DynamicCostmap | None = None
         self._map_ref = None
@@ -263,6 +267,8 @@ class PlannerAgent(RoutePlanning, Agent):
 
     def _reset(self, obs, info) -> None:
         self._build_map_layers()
+        want = self.params["desired_linear_vel"]
+        self._rpp_params.desired_linear_vel = self.v_max if want is None else min(float(want), self.v_max)
         self._a_max = float(self.unwrapped.config.get("a_max", math.inf))
         self._alpha_max = float(self.unwrapped.config.get("alpha_max", math.inf))
         if isinstance(self.controller, StopAndTurn):  # the robot's limits may change per episode

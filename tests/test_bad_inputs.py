@@ -312,7 +312,7 @@ CASES = [
     ("random-seed-word", agent("random", seed="x"), V,
      "parameter seed must be None or an integer >= 0, got 'x'"),
     ("desired_linear_vel-zero", agent("improved_astar", desired_linear_vel=0), V,
-     "parameter desired_linear_vel must be a finite number > 0, got 0"),
+     "parameter desired_linear_vel must be None or a finite number > 0, got 0"),
     ("rotate_angle-above-pi", agent("improved_astar", rotate_to_heading_min_angle=4), V,
      r"parameter rotate_to_heading_min_angle must be a finite number in \[0, 3\.14159\d*\], got 4"),
     ("min_clearance_lookahead-zero", agent("improved_astar", min_clearance_lookahead_dist=0), V,

@@ -7,6 +7,7 @@ name               agent
 ``astar``           the same with ``method="astar"``
 ``theta_star``      the same with ``method="theta_star"``
 ``apf``             :class:`~astarlab.agents.apf.APFAgent` (Khatib's potential field)
+``orca``            :class:`~astarlab.agents.orca.OrcaAgent` (CrowdNav's ORCA baseline on tracked people)
 ``random``          :class:`~astarlab.agents.base.RandomAgent`
 ``ppo``             :class:`~astarlab.agents.rl.PPOAgent`: the shipped PPO checkpoint, or ``path=``
 ``sac``             :class:`~astarlab.agents.rl.SACAgent`: a SAC model, ``path=`` required
@@ -33,6 +34,7 @@ _BUILTIN = {
     "astar": ("astarlab.agents.planner_agent", "PlannerAgent", {"method": "astar"}),
     "theta_star": ("astarlab.agents.planner_agent", "PlannerAgent", {"method": "theta_star"}),
     "apf": ("astarlab.agents.apf", "APFAgent", {}),
+    "orca": ("astarlab.agents.orca", "OrcaAgent", {}),
     "random": ("astarlab.agents.base", "RandomAgent", {}),
 }
 _RL = {"ppo": "PPOAgent", "sac": "SACAgent", "sb3": "AnySB3Agent"}

@@ -6,12 +6,15 @@ Ray is imported only here and only when :func:`run_ray` runs, so a local evaluat
 * **Where.** ``address`` (``--ray-address``) connects to a running cluster (``ray start --head`` /
   ``ray up`` / KubeRay); without it a local Ray instance is started for the run (and shut down after).
   Every node needs the same astarlab installed (the image or the venv the nodes were started from).
-* **Tasks.** One Ray task per episode (1 CPU each). A Ray worker process is reused from task to task,
-  so it compiles / loads numba's kernels once (:func:`~astarlab.evaluation.runner.warm_up` runs inside
-  each task and is a no-op after the first), with one BLAS / torch thread
-  (:func:`~astarlab.evaluation.pool.worker_init`). At most twice the cluster's CPUs are in flight; each
-  result goes to ``on_result`` the moment it arrives (the run journal), so an interrupted cluster run
-  keeps what finished and ``--resume`` works as for a local run.
+* **Actors.** One :class:`EpisodeRunner` actor per cluster CPU (``num_cpus=1``; at most one per
+  episode), each a long-lived process that, like a local pool worker, uses one BLAS / torch thread
+  (:func:`~astarlab.evaluation.pool.worker_init`) and compiles / loads the kernels and warms up each
+  agent and scenario once (:func:`~astarlab.evaluation.runner.warm_up`, a no-op after the first time).
+  The driver keeps :data:`DEPTH` episode calls queued on every actor (so an actor starts its next
+  episode the moment one ends, without waiting for the driver) and blocks in ``ray.wait(...,
+  num_returns=1)`` -- no polling sleeps. Each result goes to ``on_result`` the moment it arrives (the
+  run journal), so an interrupted cluster run keeps what finished and ``--resume`` works as for a
+  local run.
 * **Files.** The bytes of the files a task names travel with it (:func:`collect_files`): a
   ``ros:<map.yaml>`` scenario (the YAML and its image) and an agent's ``path=`` / ``vecnormalize=``
   file or folder (a model zip with the ``vecnormalize.pkl`` / ``policy_config.json`` beside it, or a
@@ -19,11 +22,15 @@ Ray is imported only here and only when :func:`run_ray` runs, so a local evaluat
   ``<tmp>/astarlab-ray/<content hash>/`` (:func:`materialise`, once per process) and runs the task with
   its paths rewritten there (:func:`rewrite_task`); the row's ``scenario`` keeps the driver's name.
   Nothing is needed on the other nodes' disks and no ``runtime_env`` working dir is uploaded.
-* **Faults.** A worker (or node) that dies mid-episode costs only that episode: Ray retries the task
-  once (``max_retries=1``, like the local pool's one retry on a fresh worker), then it is an ``error``
-  row ``WorkerDied: ...``. With ``timeout`` a task is cancelled (force) once it has held a CPU for more
-  than twice ``timeout`` (its warm-up and then its episode, each ``timeout`` as in the local pool) and
-  is an ``error`` row ``Timeout: ...``. An interrupt cancels every task in flight and propagates.
+* **Faults.** An actor whose process (or node) dies costs only the episode it was running: that one
+  is retried once on a fresh actor (like the local pool's one retry on a fresh worker), then it is an
+  ``error`` row ``WorkerDied: ...``; the episodes that had finished on it were already handed over, and
+  those queued behind the running one go back to the queue untried (calls on an actor run in order,
+  so they had not started). The actors are created with ``max_restarts=0`` and ``max_task_retries=0``:
+  the driver does the retrying, so it knows which episode had its retry. With ``timeout`` an episode
+  running longer than ``timeout`` (twice that if its actor warms up its agent and scenario first, as
+  the local pool gives the warm-up its own ``timeout``) has its actor killed and replaced and is an
+  ``error`` row ``Timeout: ...``. An interrupt kills every actor and propagates.
 * **Placement.** :data:`LAST_PLACEMENT` maps each finished task's ``order`` to ``(node id, pid)`` of
   the worker that ran it (kept out of the rows, which stay identical to a local run's); a summary
   line goes to stderr.
@@ -34,6 +41,7 @@ Ray is imported only here and only when :func:`run_ray` runs, so a local evaluat
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import importlib.util
@@ -41,7 +49,7 @@ import os
 import sys
 import tempfile
 import time
-from collections import Counter
+from collections import Counter, deque
 from pathlib import Path
 
 import yaml
@@ -54,11 +62,12 @@ RAY_MISSING = "--backend ray needs Ray, which is not installed: pip install 'ast
 PATH_PARAMS = ("path", "vecnormalize")
 #: Files looked for next to a model zip (shipped with it).
 MODEL_SIBLINGS = ("vecnormalize.pkl", "policy_config.json")
-#: Seconds between the driver's checks for finished tasks and timeouts.
-POLL_S = 0.2
+#: Calls in flight per actor: the one running and the next, already waiting on the actor.
+DEPTH = 2
 #: order -> (node id, worker pid) of the last :func:`run_ray`.
 LAST_PLACEMENT: dict[int, tuple[str, int]] = {}
 _MATERIALISED: dict[str, dict[str, str]] = {}
+_KEPT: dict = {"on": False, "actors": []}  # keep_actors()
 
 
 def ray_available() -> bool:
@@ -172,28 +181,42 @@ def rewrite_task(task, mapping: dict[str, str]):
     return dataclasses.replace(task, spec=spec, scenario=mapping.get(task.scenario, task.scenario))
 
 
-# ================================================================================================ tasks
-def remote_episode(task, fn, key: str, items: dict):
-    """The body of one Ray task: files in place, the episode run by ``fn`` (the runner's ``run_task``),
-    the row's scenario named as on the driver; returns ``(result, node id, pid)``."""
-    import ray
+# =============================================================================================== actors
+class EpisodeRunner:
+    """The Ray actor (one per CPU, ``num_cpus=1``): a long-lived worker process that runs episodes one
+    after the other, keeping what the local pool's workers keep -- compiled / loaded kernels and the
+    warmed agents (:func:`~astarlab.evaluation.runner.warm_up`, once per process and agent and
+    scenario) and the shipped files written once (:func:`materialise`)."""
 
-    from .pool import worker_init
+    def __init__(self, fn):
+        from .pool import worker_init
 
-    worker_init()
-    local = rewrite_task(task, materialise(key, items)) if items else task
-    video, data = getattr(task, "video", None), None
-    if video:  # written on this node, sent back as bytes
-        tmp = Path(tempfile.mkdtemp(prefix="astarlab-ray-video-")) / Path(video).name
-        local = dataclasses.replace(local, video=str(tmp))
-    order, row, traj = fn(local)
-    row["scenario"] = task.scenario
-    if video and tmp.is_file():
-        data = tmp.read_bytes()
-        tmp.unlink()
-    if video:
-        tmp.parent.rmdir()
-    return (order, row, traj), ray.get_runtime_context().get_node_id(), os.getpid(), data
+        worker_init()
+        self.fn = fn
+
+    def run(self, task, key: str, items_ref: list):
+        """Run one episode: files in place, ``fn(task)`` (the runner's ``run_task``: warm-up, then the
+        episode), the row's scenario named as on the driver; returns ``(result, node id, pid, mp4
+        bytes or None)``. ``items_ref`` is ``[]`` or ``[ObjectRef]`` (a list, so Ray does not fetch
+        the bundle for every call: it is fetched once per process and key)."""
+        import ray
+
+        local = task
+        if items_ref:
+            items = {} if key in _MATERIALISED else ray.get(items_ref[0])
+            local = rewrite_task(task, materialise(key, items))
+        video, data = getattr(task, "video", None), None
+        if video:  # written on this node, sent back as bytes
+            tmp = Path(tempfile.mkdtemp(prefix="astarlab-ray-video-")) / Path(video).name
+            local = dataclasses.replace(local, video=str(tmp))
+        order, row, traj = self.fn(local)
+        row["scenario"] = task.scenario
+        if video and tmp.is_file():
+            data = tmp.read_bytes()
+            tmp.unlink()
+        if video:
+            tmp.parent.rmdir()
+        return (order, row, traj), ray.get_runtime_context().get_node_id(), os.getpid(), data
 
 
 def _connect(ray, address: str | None, num_cpus: int | None) -> bool:
@@ -214,73 +237,165 @@ def _connect(ray, address: str | None, num_cpus: int | None) -> bool:
     return True
 
 
-def _failure(ray, exc: BaseException, timeout) -> str:
-    if isinstance(exc, ray.exceptions.TaskCancelledError):
-        return f"Timeout: timeout after {timeout:g} s (the Ray task was cancelled)"
-    if isinstance(exc, ray.exceptions.RayTaskError):
-        cause = exc.cause if exc.cause is not None else exc
-        return f"{type(cause).__name__}: {(str(cause).strip().splitlines() or [''])[0]}"
+def _failure(exc: BaseException) -> str:
+    """The error row message of an episode whose actor call raised (not a dead actor)."""
+    cause = getattr(exc, "cause", None) or exc
+    return f"{type(cause).__name__}: {(str(cause).strip().splitlines() or [''])[0]}"
+
+
+def _died(exc: BaseException) -> str:
     first = (str(exc).strip().splitlines() or [""])[0]
     return f"WorkerDied: the Ray worker died twice running this episode ({type(exc).__name__}: {first})"
 
 
+class _Slot:
+    """One actor as the driver sees it: its calls in flight (run in order: the first one is running,
+    since ``started``) and the (agent, scenario) pairs it has warmed up."""
+
+    def __init__(self, handle):
+        self.handle, self.calls, self.started, self.warm = handle, {}, time.monotonic(), set()
+
+    def head(self):
+        return next(iter(self.calls.values()))
+
+
 class _Driver:
-    """Submits tasks (at most ``limit`` in flight), hands results over as they arrive, ends timeouts."""
+    """Feeds the actors (at most :data:`DEPTH` calls each, so the next episode waits on the actor, not
+    on the driver), hands results over as they arrive, retries the episode of a dead actor once, ends
+    timeouts (see :func:`run_ray`)."""
 
-    def __init__(self, ray, remote, args, timeout, on_result, on_error):
-        self.ray, self.remote, self.args, self.timeout = ray, remote, args, timeout
+    def __init__(self, ray, actor_cls, fn, args, timeout, on_result, on_error):
+        self.ray, self.actor_cls, self.fn, self.args, self.timeout = ray, actor_cls, fn, args, timeout
         self.on_result, self.on_error = on_result, on_error
-        self.cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        self.inflight: dict = {}  # ref -> [task, time it got a CPU or None]
-        self.cancelled: set = set()
+        self.slots: list[_Slot] = []
+        self.owner: dict = {}  # ref -> its slot
+        self.pending: deque = deque()
+        self.tries: Counter = Counter()
 
-    def _start_clocks(self) -> None:
-        now = time.monotonic()
-        for entry in list(self.inflight.values())[: self.cpus]:
-            entry[1] = now if entry[1] is None else entry[1]
+    def _new_slot(self) -> _Slot:
+        return _Slot(self.actor_cls.remote(self.fn))
+
+    def _fill(self) -> None:
+        for slot in self.slots:
+            while self.pending and len(slot.calls) < DEPTH:
+                task = self.pending.popleft()
+                if not slot.calls:
+                    slot.started = time.monotonic()
+                ref = slot.handle.run.remote(task, *self.args)
+                slot.calls[ref] = task
+                self.owner[ref] = slot
+
+    def _pop(self, ref):
+        """Take ``ref`` off its slot; the slot's next call starts now if ``ref`` was the running one."""
+        slot = self.owner.pop(ref)
+        task = slot.calls.pop(ref)
+        slot.started = time.monotonic()
+        return slot, task
+
+    def _replace(self, slot: _Slot, running: str | None) -> None:
+        """Kill ``slot``'s actor; its running episode is retried once (``running``: the error row's message
+        if it already had its retry) or, for a timeout (``running`` None), gone; the episodes queued
+        behind it go back to the front of the queue untried. A fresh actor takes its place."""
+        calls = list(slot.calls.values())
+        for ref in slot.calls:
+            self.owner.pop(ref, None)
+        slot.calls.clear()
+        self.ray.kill(slot.handle, no_restart=True)
+        first, rest = (calls[0], calls[1:]) if calls else (None, [])
+        self.pending.extendleft(reversed(rest))
+        if first is not None and running is not None:
+            self.tries[first.order] += 1
+            if self.tries[first.order] < 2:
+                self.pending.appendleft(first)
+            else:
+                self.on_error(first, running)
+        self.slots[self.slots.index(slot)] = self._new_slot()
 
     def _finish(self, ref) -> None:
-        task, _ = self.inflight.pop(ref)
+        slot = self.owner.get(ref)
+        if slot is None:  # a call of an actor already replaced
+            return
         try:
             result, node, pid, video = self.ray.get(ref)
-        except Exception as exc:  # noqa: BLE001 -- a Ray error: crashed worker, cancelled, ...
-            self.on_error(task, _failure(self.ray, exc, self.timeout))
+        except self.ray.exceptions.RayActorError as exc:  # the actor's process died
+            self._replace(slot, _died(exc))
             return
+        except Exception as exc:  # noqa: BLE001 -- an exception in the harness itself
+            _slot, task = self._pop(ref)
+            self.on_error(task, _failure(exc))
+            return
+        _slot, task = self._pop(ref)
+        slot.warm.add((task.spec.name, task.scenario))
         if video is not None:
             Path(task.video).write_bytes(video)
         LAST_PLACEMENT[task.order] = (node, pid)
         self.on_result(task, result)
 
-    def _check_timeouts(self) -> None:
-        if not self.timeout:
-            return
-        now = time.monotonic()
-        for ref, (_task, t0) in list(self.inflight.items()):
-            if t0 is not None and now - t0 > 2 * self.timeout and ref not in self.cancelled:
-                self.cancelled.add(ref)
-                self.ray.cancel(ref, force=True)
+    def _limit(self, slot: _Slot) -> float:
+        """Seconds the running call of ``slot`` may take: ``timeout``, twice if it warms up first."""
+        task = slot.head()
+        return self.timeout * (1 if (task.spec.name, task.scenario) in slot.warm else 2)
 
-    def run(self, tasks) -> None:
-        pending = list(reversed(tasks))
-        try:
-            while pending or self.inflight:
-                while pending and len(self.inflight) < 2 * self.cpus:
-                    task = pending.pop()
-                    self.inflight[self.remote.remote(task, *self.args)] = [task, None]
-                self._start_clocks()
-                ready, _ = self.ray.wait(list(self.inflight), num_returns=1, timeout=POLL_S)
-                for ref in ready:
-                    self._finish(ref)
+    def _check_timeouts(self) -> None:
+        now = time.monotonic()
+        for slot in list(self.slots):
+            if slot.calls and now - slot.started > self._limit(slot):
+                task = slot.head()
+                self._replace(slot, None)
+                self.on_error(task, f"Timeout: timeout after {self.timeout:g} s (the Ray actor was killed)")
+
+    def _wait_s(self) -> float | None:
+        """Until the nearest deadline (None: no timeout, wait for a result)."""
+        if not self.timeout:
+            return None
+        now = time.monotonic()
+        left = [slot.started + self._limit(slot) - now for slot in self.slots if slot.calls]
+        return max(0.0, min(left)) + 0.01 if left else None
+
+    def run(self, tasks, actors: list) -> list:
+        """Run ``tasks`` on ``actors`` (handles; topped up to the cluster's CPUs); returns the actors."""
+        self.pending.extend(tasks)
+        cpus = max(1, int(self.ray.cluster_resources().get("CPU", 1)))
+        self.slots = [_Slot(a) for a in actors[:cpus]]
+        for extra in actors[cpus:]:
+            self.ray.kill(extra, no_restart=True)
+        self.slots += [self._new_slot() for _ in range(min(cpus, len(tasks)) - len(self.slots))]
+        while self.pending or self.owner:
+            self._fill()
+            ready, _ = self.ray.wait(list(self.owner), num_returns=1, timeout=self._wait_s())
+            for ref in ready:
+                self._finish(ref)
+            if self.timeout:
                 self._check_timeouts()
-        except BaseException:
-            for ref in self.inflight:
-                self.ray.cancel(ref, force=True)
-            raise
+        return [slot.handle for slot in self.slots]
+
+    def kill_all(self) -> None:
+        for slot in self.slots:
+            self.ray.kill(slot.handle, no_restart=True)
+
+
+@contextlib.contextmanager
+def keep_actors():
+    """Inside ``with keep_actors():`` the actors of one :func:`run_ray` (on a Ray connection the caller
+    made, ``ray.init`` before) stay alive for the next one, warm; they hold their CPUs meanwhile. On
+    exit they are killed. (The benchmark uses this to time episodes without the actors' start-up.)"""
+    _KEPT["on"] = True
+    try:
+        yield
+    finally:
+        _KEPT["on"] = False
+        actors, _KEPT["actors"] = _KEPT.get("actors", []), []
+        if actors:
+            import ray
+
+            if ray.is_initialized():
+                for actor in actors:
+                    ray.kill(actor, no_restart=True)
 
 
 def run_ray(tasks, fn, address: str | None, timeout: float | None, on_result, on_error,
             num_cpus: int | None = None) -> None:  # fmt: skip
-    """Run ``fn(task)`` for every task as a Ray task (see the module doc); ``on_result(task, result)``
+    """Run ``fn(task)`` for every task on Ray actors (see the module doc); ``on_result(task, result)``
     gets each result as it arrives, ``on_error(task, message)`` each task Ray could not finish.
     ``address`` None starts a local Ray instance with ``num_cpus`` CPUs (None: all)."""
     tasks = list(tasks)
@@ -293,10 +408,20 @@ def run_ray(tasks, fn, address: str | None, timeout: float | None, on_result, on
     LAST_PLACEMENT.clear()
     items = collect_files(tasks)
     started = _connect(ray, address, num_cpus)
+    actor_cls = ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(EpisodeRunner)
+    args = (bundle_key(items), [ray.put(items)] if items else [])
+    driver = _Driver(ray, actor_cls, fn, args, timeout, on_result, on_error)
+    kept = _KEPT.get("actors", []) if _KEPT.get("on") and not started else []
+    _KEPT["actors"] = []
     try:
-        remote = ray.remote(remote_episode).options(num_cpus=1, max_retries=1, retry_exceptions=False)
-        args = (fn, bundle_key(items), ray.put(items))
-        _Driver(ray, remote, args, timeout, on_result, on_error).run(tasks)
+        actors = driver.run(tasks, kept)
+        if _KEPT.get("on") and not started:
+            _KEPT["actors"] = actors
+        else:
+            driver.kill_all()
+    except BaseException:
+        driver.kill_all()  # an interrupt: every episode in flight ends now
+        raise
     finally:
         if started:
             ray.shutdown()

@@ -414,8 +414,9 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
 
     This is basic Theta* (a line of sight per relaxed neighbour), made faster: the check is
     skipped when neither the any-angle nor the grid-edge cost would improve the neighbour; the
-    corner-safe check starting more than 3 cells from every obstacle walks the grid's clearance map
-    (chessboard distance to the nearest obstacle), jumping through open space, and otherwise tests
+    corner-safe check starting more than 3 cells from every obstacle, or crossing more than 20 rows
+    and 20 columns, walks the grid's clearance map (chessboard distance to the nearest obstacle),
+    jumping through open space, and otherwise tests
     the cells it crosses one row (or column) run at a time on jump point search's bitsets (both
     built once per grid and cached), each giving exactly the plain walk's answer. The open list is a
     binary heap on ``f`` whose ties (to the larger ``g``) read ``g`` from the search state instead of

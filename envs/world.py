@@ -434,7 +434,7 @@ class World:
         """Advance one control period ``dt`` with the command ``(v_cmd, w_cmd)``.
 
         The command is clipped to the speed limits, then rate-limited by ``a_max`` and
-        ``alpha_max``; people move by the social force model; pymunk runs ``substeps``
+        ``alpha_max``; people move (:func:`~.people.motion.move_people`); pymunk runs ``substeps``
         steps. The collision flags describe contacts during this step only.
         """
         v_cmd = float(v_cmd)

@@ -1,4 +1,4 @@
-"""Episodes as Ray tasks (``--backend ray``; :func:`run_ray`), the cluster counterpart of the local
+"""Episodes on Ray actors (``--backend ray``; :func:`run_ray`), the cluster counterpart of the local
 :mod:`~astarlab.evaluation.pool`.
 
 Ray is imported only here and only when :func:`run_ray` runs, so a local evaluation never loads it.
@@ -18,8 +18,8 @@ Ray is imported only here and only when :func:`run_ray` runs, so a local evaluat
 * **Files.** The bytes of the files a task names travel with it (:func:`collect_files`): a
   ``ros:<map.yaml>`` scenario (the YAML and its image) and an agent's ``path=`` / ``vecnormalize=``
   file or folder (a model zip with the ``vecnormalize.pkl`` / ``policy_config.json`` beside it, or a
-  whole checkpoint folder). They are put once into Ray's object store; a worker writes them into
-  ``<tmp>/astarlab-ray/<content hash>/`` (:func:`materialise`, once per process) and runs the task with
+  whole checkpoint folder). They are put once into Ray's object store; an actor fetches them once and
+  writes them into ``<tmp>/astarlab-ray/<content hash>/`` (:func:`materialise`) and runs the task with
   its paths rewritten there (:func:`rewrite_task`); the row's ``scenario`` keeps the driver's name.
   Nothing is needed on the other nodes' disks and no ``runtime_env`` working dir is uploaded.
 * **Faults.** An actor whose process (or node) dies costs only the episode it was running: that one
@@ -30,9 +30,12 @@ Ray is imported only here and only when :func:`run_ray` runs, so a local evaluat
   the driver does the retrying, so it knows which episode had its retry. With ``timeout`` an episode
   running longer than ``timeout`` (twice that if its actor warms up its agent and scenario first, as
   the local pool gives the warm-up its own ``timeout``) has its actor killed and replaced and is an
-  ``error`` row ``Timeout: ...``. An interrupt kills every actor and propagates.
+  ``error`` row ``Timeout: ...``. An interrupt kills every actor and propagates. (An actor that cannot
+  be placed, its cluster's CPUs busy with other work, waits; its queued episodes' timeout clocks run.)
+* **Reuse.** The actors are killed at the end of :func:`run_ray`, freeing their CPUs; inside
+  :func:`keep_actors` (on a connection the caller made) they stay, warm, for the next run.
 * **Placement.** :data:`LAST_PLACEMENT` maps each finished task's ``order`` to ``(node id, pid)`` of
-  the worker that ran it (kept out of the rows, which stay identical to a local run's); a summary
+  the actor that ran it (kept out of the rows, which stay identical to a local run's); a summary
   line goes to stderr.
 * **Results and videos** come back through Ray's object store: the row and trajectory, and a
   ``--video`` episode's mp4 as bytes (written on the worker's node into a temp file, then by the driver

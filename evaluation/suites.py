@@ -3,8 +3,8 @@
 
 * ``quick`` -- the default agents on 20 lab episodes with 5 people (one run; :data:`QUICK` holds its
   ``run()`` arguments);
-* ``crowd`` -- the default agents on 100 lab episodes with 10 people (reacting to the robot, the env's
-  default) and on 100 of CrowdNav's circle-crossing episodes (:data:`CROWD`: its runs);
+* ``crowd`` -- the default agents and ORCA on 100 lab episodes with 10 people (reacting to the robot,
+  the env's default) and on 100 of CrowdNav's circle-crossing episodes (:data:`CROWD`: its runs);
 * ``crowdnav`` -- CrowdNav's test protocol (Chen et al., ICRA 2019): 500 circle-crossing episodes with
   CrowdNav's robot (radius 0.3 m, goal reached within its radius) at CrowdNav's 1 m/s and at the
   paper's 0.5 m/s (:data:`CROWDNAV`: its runs); each run's ``summary.md`` has a ``## CrowdNav``
@@ -132,7 +132,7 @@ def _suite_markdown(name: str, tables: dict) -> str:
 
 
 def suite_crowd(seed: int | None = None, workers: int = 2, out=None, **kw) -> Table:
-    """The default agents on 100 lab episodes with 10 people and 100 circle-crossing episodes."""
+    """The default agents and ORCA on 100 lab episodes with 10 people and 100 circle-crossing episodes."""
     return run_suite("crowd", seed=seed, workers=workers, out=out, **kw)
 
 

@@ -324,7 +324,7 @@ def test_the_shipped_crowdnav_and_crowd_suites(monkeypatch):
     lab, circle = runs["crowd"]
     assert (lab["scenario"], lab["humans"], lab["episodes"], lab.get("config")) == ("lab", 10, 100, None)
     assert (circle["scenario"], circle["episodes"]) == ("circle_crossing", 100)
-    assert lab["agents"] == circle["agents"] == ev_default_agents()
+    assert lab["agents"] == circle["agents"] == (*ev_default_agents(), "orca")
 
 
 def ev_default_agents():

@@ -4,9 +4,9 @@
 # robot, 25 s limit (the scenario's presets) -- with CrowdNav's robot: radius 0.3 m, goal reached
 # within its radius (goal_tolerance 0.3), at CrowdNav's 1 m/s and at the paper's 0.5 m/s. The physics
 # bound v_max * dt / substeps < robot_radius holds with the default substeps (1.0 * 0.1 / 10 = 0.01 m).
-# The planner's cruise speed is its own parameter (desired_linear_vel, 0.5 m/s by default; the env's
-# v_max only caps it), so the 1 m/s run sets it to 1.0; person_radius (the size the planner assumes for
-# an unexplained lidar cluster) is CrowdNav's 0.3 m in both. --agents replaces these agent entries.
+# The planner's cruise speed (desired_linear_vel, by default the env's v_max) is set explicitly to each
+# run's speed; person_radius (the size the planner assumes for an unexplained lidar cluster) is
+# CrowdNav's 0.3 m in both. --agents replaces these agent entries.
 # Each run's summary.md has a "CrowdNav" section: success, collision and timeout rates, the mean
 # navigation time over successes and the discomfort frequency (too-close steps / steps, 0.2 m).
 version: 1

@@ -352,10 +352,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _main_paper(args, params: dict | None = None) -> list[dict]:
     fixed = [f"--{k}" for k in ("agents", "scenario", "episodes", "humans") if getattr(args, k) is not None]
-    if args.resume:
-        fixed.append("--resume")
-    if args.backend != "local" or args.ray_address:
-        fixed.append("--backend/--ray-address (the paper suite runs on the local pool)")
     if args.video:
         fixed.append("--video")
     if fixed:
@@ -365,7 +361,8 @@ def _main_paper(args, params: dict | None = None) -> list[dict]:
                             person_ignores_robot=args.person_ignores_robot)  # the suite file's parameters
     res = suite_paper(
         workers=args.workers, out=args.out, progress=not args.no_progress,
-        episode_timeout=args.episode_timeout or None, **paper,
+        episode_timeout=args.episode_timeout or None, resume=args.resume, backend=args.backend,
+        ray_address=args.ray_address, **paper,
     )  # fmt: skip
     print(res["markdown"])
     print(f"\nwrote {res['out']}/TABLES.md and figures in {time.perf_counter() - t0:.0f} s")

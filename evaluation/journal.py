@@ -96,10 +96,11 @@ def _same(a, b) -> bool:
     return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
 
-def read_journal(path: Path, meta: dict) -> dict[int, tuple[dict, dict]]:
+def read_journal(path: Path, meta: dict, keys: tuple[str, ...] = RESUME_KEYS) -> dict[int, tuple[dict, dict]]:
     """The finished episodes of the journal at ``path`` as ``{order: (row, traj)}``; the journal is
     truncated after its last complete line. Raises :class:`EvaluationError` naming the first meta key
-    that differs from ``meta`` (a resume must repeat the run it continues)."""
+    of ``keys`` (default :data:`RESUME_KEYS`; the paper suite passes its own) that differs from
+    ``meta`` (a resume must repeat the run it continues)."""
     path = Path(path)
     try:
         objs, good = _lines(path)
@@ -108,7 +109,7 @@ def read_journal(path: Path, meta: dict) -> dict[int, tuple[dict, dict]]:
     if not objs or "meta" not in objs[0]:
         raise EvaluationError(f"--resume: {path} does not start with the run's meta line")
     old, new = objs[0]["meta"], plain(meta)
-    for key in RESUME_KEYS:
+    for key in keys:
         if not _same(old.get(key), new.get(key)):
             raise EvaluationError(
                 f"--resume: {key} differs from the journal {path} (journal {old.get(key)!r}, "

@@ -15,6 +15,7 @@ from astarlab.envs.scenarios import STANDING_ROUTES, TABLE2_PAIRS, standing_pers
 
 from .common import EvaluationError, Interrupted, OutputError, nan_float
 from .episodes import env_human_radius, env_robot_radius, episode_seed, make_env, parse_agent, scenario_config
+from .journal import JOURNAL_NAME
 from .output import Staging
 from .paper import (
     PAPER_DEFINITIONS,
@@ -33,8 +34,9 @@ from .paper import (
     reduction,
     run_label,
 )
+from .ray_backend import check_backend
 from .report import Figures, draw_map, errors_markdown, write_episodes
-from .runner import Task, check_out, execute, validate_inputs
+from .runner import Task, check_out, execute, open_journal, validate_inputs
 from .table import Table
 
 
@@ -392,21 +394,43 @@ def _paper_figures(out: Path, results, t1info, grid, cross_grid, plan: dict) -> 
                "Dynamic person: APF vs improved A* meeting a walking person", people=True)  # fmt: skip
 
 
-def _paper_execute(out: Path, tasks: list[Task], workers: int, progress: bool, timeout) -> list:
-    """The suite's runs; on an interrupt the finished ones are written (``episodes.csv``/``.json`` and a
-    ``TABLES.md`` that says the run is partial and holds no tables) before it propagates."""
-    finished: dict[int, dict] = {}
+#: The journal meta a resumed paper run must share with the run it continues.
+PAPER_RESUME_KEYS = ("suite", "seed", "paper_quick", "margins", "person_reacts", "episodes", "agents")
+
+
+def _paper_meta(seed: int, quick: bool, plan: dict, person_reacts: bool, tasks: list[Task]) -> dict:
+    labels = list(dict.fromkeys(t.spec.label for t in tasks))
+    return dict(suite="paper", scenario="paper", seed=int(seed), paper_quick=bool(quick),
+                margins=list(plan["margins"]), person_reacts=bool(person_reacts), episodes=len(tasks),
+                agents=labels, humans=None, config=None)  # fmt: skip
+
+
+def _paper_execute(out: Path, tasks: list[Task], meta: dict, opts: dict) -> list:
+    """The suite's runs, each journalled in ``<out>/episodes.jsonl`` as it ends (with ``opts["resume"]``
+    the runs already there are kept and only the others run); on an interrupt the finished ones are
+    written (``episodes.csv``/``.json`` and a ``TABLES.md`` that says the run is partial and holds no
+    tables) before it propagates. Returns every run's ``(row, trajectory)`` in task order."""
+    journal, results = open_journal(out, meta, opts["resume"], PAPER_RESUME_KEYS)
+
+    def record(task: Task, row: dict, traj: dict) -> None:
+        results[task.order] = (row, traj)
+        journal.append(task.order, row, traj)
+
     try:
-        return execute(tasks, workers, progress, desc="paper", timeout=timeout,
-                       on_result=lambda t, row, traj: finished.__setitem__(t.order, row))  # fmt: skip
+        execute([t for t in tasks if t.order not in results], opts["workers"], opts["progress"], desc="paper",
+                timeout=opts["timeout"], on_result=record, backend=opts["backend"],
+                ray_address=opts["ray_address"])  # fmt: skip
     except (KeyboardInterrupt, Interrupted) as exc:
-        rows = [finished[k] for k in sorted(finished)]
+        rows = [results[k][0] for k in sorted(results)]
         name = exc.name if isinstance(exc, Interrupted) else "SIGINT"
         md = (f"# Paper suite: partial\n\nstatus: partial: {len(rows)} of {len(tasks)} runs (interrupted by "
-              f"{name}); the tables need every run, rerun the suite.\n")  # fmt: skip
+              f"{name}); the tables need every run: `--resume` (same arguments) runs the missing ones.\n")
         _paper_write(out, md + errors_markdown(rows), rows, lambda d: None)
         exc.table = Table([], title="partial", episodes=rows, out=out)
         raise
+    finally:
+        journal.close()
+    return [results[t.order] for t in tasks]
 
 
 def _paper_write(out: Path, md: str, rows, figures) -> None:
@@ -416,7 +440,7 @@ def _paper_write(out: Path, md: str, rows, figures) -> None:
         write_episodes(stage.dir, rows)
         figures(stage.dir)
         (stage.dir / "TABLES.md").write_text(md)
-        stage.publish()
+        stage.publish(also=(JOURNAL_NAME,))
     except Exception as exc:
         stage.discard()
         raise OutputError(
@@ -427,7 +451,8 @@ def _paper_write(out: Path, md: str, rows, figures) -> None:
 def suite_paper(
     seed: int = 0, workers: int = 2, out=None, quick: bool = False, progress: bool = True,
     margins: Sequence[float] = SAFETY_MARGINS, person_reacts: bool = True,
-    episode_timeout: float | None = None,
+    episode_timeout: float | None = None, resume: bool = False, backend: str = "local",
+    ray_address: str | None = None,
 ) -> dict:  # fmt: skip
     """Reproduce the paper's Tables 1-3 and write ``TABLES.md`` plus figures into ``out``.
 
@@ -437,7 +462,12 @@ def suite_paper(
     ``crossing`` variants as a labelled extra table. ``quick=True`` (the CLI's ``--paper-quick``)
     drives two pairs, two routes, two variants and two margins, for tests. ``person_reacts=False``
     makes the walking person ignore the robot. ``episode_timeout`` (seconds) ends a longer episode as
-    an error (see :func:`~astarlab.evaluation.runner.execute`). The files are written through a
+    an error (see :func:`~astarlab.evaluation.runner.execute`). Every finished run is appended to
+    ``<out>/episodes.jsonl`` (row and trajectory, :mod:`~astarlab.evaluation.journal`); ``resume=True``
+    keeps the runs already there (seed, quick, margins and ``person_reacts`` must match, else
+    :class:`EvaluationError`) and runs the others, giving the same rows and tables as an uninterrupted
+    run. ``backend="ray"`` (``ray_address``: a cluster, None: a local instance) runs them as Ray tasks,
+    as :func:`~astarlab.evaluation.runner.run` does. The files are written through a
     staging folder (:class:`~astarlab.evaluation.output.Staging`): all or none. Returns ``{"out",
     "markdown", "table1", "ratios",
     "table2", "table3", "margins", "dynamic", "goals", "episodes", "wall_s"}`` (``table2``,
@@ -446,15 +476,18 @@ def suite_paper(
     out = check_out(Path("results") / "paper" if out is None else out)
     t_start = time.perf_counter()
     plan = _paper_plan(quick, margins)
+    check_backend(backend, ray_address)
     _check_paper_agents(workers)
     grid = lab_grid()
     hr, rr, cross_grid = _crossing_radii()
-
-    t1, t1info = paper_table1(grid, robot_radius=rr)
-    ratios = paper_optimum_ratios(grid, rr)
     tasks = _paper_tasks(seed, plan["pairs"], plan["routes"], plan["variants"], plan["margins"],
                          plan["default_margin"], person_reacts)  # fmt: skip
-    results = _paper_execute(out, tasks, int(workers), progress, episode_timeout)
+    opts = dict(workers=int(workers), progress=progress, timeout=episode_timeout, resume=bool(resume),
+                backend=backend, ray_address=ray_address)  # fmt: skip
+    # the runs first: a --resume that does not match the journal fails before anything is computed
+    results = _paper_execute(out, tasks, _paper_meta(seed, quick, plan, person_reacts, tasks), opts)
+    t1, t1info = paper_table1(grid, robot_radius=rr)
+    ratios = paper_optimum_ratios(grid, rr)
     parts = _paper_tables(results, plan, grid, rr, hr)
     rows = [r for r, _ in results]
     wall = time.perf_counter() - t_start

@@ -24,7 +24,7 @@ from .episodes import (
     run_episode,
     scenario_config,
 )
-from .journal import JOURNAL_NAME, Journal, read_journal
+from .journal import JOURNAL_NAME, RESUME_KEYS, Journal, read_journal
 from .output import Staging
 from .pool import run_pool
 from .ray_backend import check_backend
@@ -310,10 +310,12 @@ def _write_run(out: Path, table: Table, trajs: dict, cfg: dict, meta: dict, plot
         plot_metrics(out / "metrics.png", table)
 
 
-def _open_journal(out: Path, meta: dict, resume: bool) -> tuple[Journal, dict]:
-    """The run's journal in ``out`` and, with ``resume``, the episodes it already holds."""
+def open_journal(out: Path, meta: dict, resume: bool,
+                  keys: tuple[str, ...] = RESUME_KEYS) -> tuple[Journal, dict]:  # fmt: skip
+    """The run's journal in ``out`` and, with ``resume``, the episodes it already holds (its meta must
+    agree with ``meta`` on ``keys``, see :func:`~astarlab.evaluation.journal.read_journal`)."""
     path = out / JOURNAL_NAME
-    done = read_journal(path, meta) if resume and path.exists() else {}
+    done = read_journal(path, meta, keys) if resume and path.exists() else {}
     if resume and not path.exists():
         print(f"astarlab-evaluate: note: --resume: no {path} yet, running every episode", file=sys.stderr)
     try:
@@ -423,7 +425,7 @@ def _run_journaled(tasks: list[Task], out, cfg: dict, meta: dict, plots: bool, o
     journal, results = None, {}
     if out is not False:
         out = check_out(out)
-        journal, results = _open_journal(out, meta, opts["resume"])
+        journal, results = open_journal(out, meta, opts["resume"])
     videos = None
     if opts.get("video"):
         pending = video_dir(out, fresh=not opts["resume"])

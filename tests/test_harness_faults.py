@@ -309,12 +309,17 @@ def test_a_signal_stops_the_run_quickly_and_keeps_every_finished_episode(tmp_pat
 def test_the_paper_suite_interrupted_writes_its_finished_runs_marked_partial(tmp_path):
     out = tmp_path / "paper"
     cmd = [sys.executable, str(ROOT / "evaluate.py"), "--suite", "paper", "--out", str(out), "--no-progress",
-           "--workers", "1"]  # fmt: skip  # the full suite: ~2 min of runs, interrupted after 20 s
+           "--workers", "1"]  # fmt: skip  # the full suite (~2 min of runs), interrupted after 2 of them
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "MPLBACKEND": "Agg"})  # fmt: skip
     try:
-        time.sleep(20)  # some runs finished, or none: either way what finished is written
+        deadline = time.monotonic() + 300
+        while _episodes_in(out / "episodes.jsonl") < 2 and time.monotonic() < deadline:
+            if proc.poll() is not None:
+                break
+            time.sleep(0.1)
         assert proc.poll() is None, proc.communicate()
+        assert _episodes_in(out / "episodes.jsonl") >= 2
         t_signal = time.monotonic()
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)
@@ -326,6 +331,12 @@ def test_the_paper_suite_interrupted_writes_its_finished_runs_marked_partial(tmp
     assert proc.returncode == 130, err
     assert elapsed < 5.0, elapsed
     rows = _csv(out / "episodes.csv")
+    n = _episodes_in(out / "episodes.jsonl")
+    assert len(rows) == n >= 2
     text = (out / "TABLES.md").read_text()
-    assert f"status: partial: {len(rows)} of " in text and "interrupted by SIGINT" in text
-    assert f"{len(rows)} finished episode(s) written" in err
+    assert f"status: partial: {n} of " in text and "interrupted by SIGINT" in text
+    assert f"{n} finished episode(s) written" in err and "--resume continues" in err
+    # the journal is the paper run's: a resume with other arguments is refused before any run
+    res = _cli("--suite", "paper", "--paper-quick", "--out", str(out), "--no-progress", "--resume")
+    assert res.returncode == 2 and "--resume: paper_quick differs from the journal" in res.stderr
+    assert _episodes_in(out / "episodes.jsonl") == n

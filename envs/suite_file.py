@@ -56,7 +56,7 @@ TOP_KEYS = ("version", "description", "runs", "protocol", "paper", *RUN_KEYS)
 PROTOCOLS = ("paper",)
 PAPER_KEYS = ("margins", "person_reacts", "quick")
 AGENT_KEYS = ("name", "label", "params")
-BASE_SCENARIOS = ("lab", "random", "crossing")
+BASE_SCENARIOS = ("lab", "random", "crossing", "circle_crossing", "square_crossing")
 #: Where a run's episodes run (the harness's ``backend``; the same names as evaluation.ray_backend's).
 BACKENDS = ("local", "ray")
 #: config keys that only the run's own keys set

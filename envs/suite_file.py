@@ -388,7 +388,8 @@ def _protocol(err: _Errors, data: dict) -> dict:
             err.add((key,), f"is fixed by 'protocol: {data['protocol']}'; drop it")
     if data.get("backend", "local") != "local" or "ray_address" in data:
         key = "ray_address" if data.get("backend", "local") == "local" else "backend"
-        err.add((key,), f"'protocol: {data['protocol']}' runs on the local pool only; drop it")
+        err.add((key,), f"'protocol: {data['protocol']}' takes its backend from the command line "
+                            "(--backend ray / --ray-address); drop it")
     params = data.get("paper", {})
     if not isinstance(params, dict):
         err.add(("paper",), f"must be a mapping of {', '.join(PAPER_KEYS)}, got {params!r}")

@@ -77,8 +77,6 @@ def test_bad_backend_arguments_are_named(tmp_path, capsys):
         ev.run(agents=["astar"], episodes=1, out=False, ray_address="127.0.0.1:1")
     assert ev.main(["--ray-address", "127.0.0.1:1", "--episodes", "1", "--out", str(tmp_path / "o")]) == 2
     assert "needs backend 'ray'" in capsys.readouterr().err
-    assert ev.main(["--suite", "paper", "--backend", "ray"]) == 2
-    assert "--backend/--ray-address" in capsys.readouterr().err
 
 
 def test_backend_ray_without_ray_is_a_named_error(monkeypatch):

@@ -134,7 +134,7 @@ def test_every_error_is_named_with_its_line(tmp_path, capsys):
          "bad.yaml:6: runs[0].ray_address needs 'backend: ray'"),
         (HEAD + "backend: ray\nray_address: ''\n", "bad.yaml:5: ray_address must be a Ray cluster address"),
         ("version: 1\nprotocol: paper\nbackend: ray\n",
-         "bad.yaml:3: backend 'protocol: paper' runs on the local"),
+         "bad.yaml:3: backend 'protocol: paper' takes its backend from the command line"),
     ],
 )  # fmt: skip
 def test_single_errors(tmp_path, text, want):
@@ -225,14 +225,20 @@ def test_backend_and_ray_address_from_the_file_and_the_command_line(tmp_path, mo
 
 
 def test_shipped_suites_are_the_builtin_ones(capsys):
-    for name in ("quick", "crowd", "paper"):
+    for name in ("quick", "crowd", "crowdnav", "paper"):
         assert validate_suite_file(shipped_file(name)) == []
         assert ev.main(["--suite-file", str(shipped_file(name)), "--validate"]) == 0
         assert capsys.readouterr().out.startswith("ok: ")
     # the values the suites had as code before they were files
     assert ev.QUICK == dict(agents=ev.DEFAULT_AGENTS, scenario="lab", episodes=20, humans=5)
-    assert ev.CROWD == dict(agents=ev.DEFAULT_AGENTS, scenario="lab", episodes=20, humans=10,
-                            config={"humans_react_to_robot": False})  # fmt: skip
+    # the crowd suite (issue 16): lab with 10 reacting people and CrowdNav's circle crossing, 100 each
+    crowd_agents = (*ev.DEFAULT_AGENTS, "orca")
+    assert ev.CROWD == (
+        dict(name="lab10", agents=crowd_agents, scenario="lab", episodes=100, humans=10, seed=0,
+             skip_unavailable=True),
+        dict(name="circle_crossing", agents=crowd_agents, scenario="circle_crossing", episodes=100,
+             humans=5, seed=0, skip_unavailable=True),
+    )  # fmt: skip
     (run,) = load_suite_file(shipped_file("quick")).runs
     assert run.skip_unavailable and run.seed == 0
     assert paper_arguments() == dict(seed=0, quick=False, person_reacts=True, margins=SAFETY_MARGINS)
@@ -321,3 +327,11 @@ def test_train_runs_on_the_suite_file_scenario(tmp_path):
                 '"human_behaviour": "static"', '"lidar_beams": 36')
     for item in expected:
         assert item in text, item
+
+
+def test_suite_file_scenarios_are_the_registered_ones():
+    """A scenario registered in envs.scenarios is a suite-file scenario too (the two lists do not drift)."""
+    from astarlab.envs import scenarios
+    from astarlab.envs.suite_file import BASE_SCENARIOS
+
+    assert set(BASE_SCENARIOS) == set(scenarios.SCENARIOS)

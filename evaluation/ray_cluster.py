@@ -245,3 +245,14 @@ def local_cluster(nodes: int = 2, cpus_per_node: int = 1, *, isolate: bool = Tru
         yield cluster
     finally:
         stop_cluster(cluster)
+
+
+def loopback_only(argv) -> tuple[list[str] | None, str]:
+    """``(command, "")`` running ``argv`` in a fresh network namespace that has only ``lo`` (up), so a
+    local Ray it starts (``run_ray`` / ``train.py --backend ray`` without an address) can bind nothing
+    but 127.0.0.1; ``(None, reason)`` where namespaces are not permitted. The namespace ends with the
+    command's last process."""
+    prefix, reason = namespace_prefix()
+    if prefix is None:
+        return None, reason
+    return [*prefix, "sh", "-c", f'{_LO_UP} && exec "$@"', "sh", *map(str, argv)], ""

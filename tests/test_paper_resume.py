@@ -12,7 +12,10 @@ instance the rows equal the local run's (skipped without Ray).
 from __future__ import annotations
 
 import json
+import os
 import re
+import subprocess
+import sys
 
 import pytest
 
@@ -137,7 +140,20 @@ def test_a_paper_resume_with_other_arguments_is_refused_before_any_run(tmp_path,
 
 @pytest.mark.skipif(not rb.ray_available(), reason="Ray is not installed (pip install 'astarlab[ray]')")
 def test_the_paper_suite_on_a_local_ray_gives_the_local_rows(full, tmp_path):
-    res = suite_paper(quick=True, workers=2, out=tmp_path / "ray", progress=False, backend="ray")
-    assert _same_rows(res["episodes"], full["episodes"])
-    assert _tables(res["markdown"]) == _tables(full["markdown"])
-    assert len(_journal_rows(tmp_path / "ray" / "episodes.jsonl")) == len(full["episodes"])
+    """``--suite paper --backend ray`` (a local Ray, started by the run) in a loopback-only network
+    namespace, so the Ray the test starts binds 127.0.0.1 only; it stops with the run."""
+    from astarlab.evaluation.ray_cluster import loopback_only
+
+    out = tmp_path / "ray"
+    argv = [sys.executable, "-m", "astarlab.evaluate", "--suite", "paper", "--paper-quick",
+            "--backend", "ray", "--workers", "2", "--no-progress", "--out", out]
+    cmd, reason = loopback_only(argv)
+    if cmd is None:
+        pytest.skip(f"no loopback-only namespace for the test's Ray: {reason}")
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=900,
+                         env={**os.environ, "RAY_USAGE_STATS_ENABLED": "0"})
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert len(_journal_rows(out / "episodes.jsonl")) == len(full["episodes"])
+    assert _same_rows(json.loads((out / "episodes.json").read_text()),
+                      json.loads((full["out"] / "episodes.json").read_text()))
+    assert _tables((out / "TABLES.md").read_text()) == _tables(full["markdown"])

@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import csv
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -28,9 +31,18 @@ def _csv(path):
 @pytest.mark.slow
 @pytest.mark.skipif(not train_seeds.importlib.util.find_spec("ray"), reason="Ray is not installed")
 def test_two_seeds_as_ray_tasks_and_their_learning_curve(tmp_path, monkeypatch):
-    monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+    """The local Ray the run starts lives in a loopback-only network namespace (binds 127.0.0.1 only)
+    and stops with the run."""
+    from astarlab.evaluation.ray_cluster import loopback_only
+
     out = tmp_path / "runs"
-    assert train.main(["--seeds", "0", "1", "--backend", "ray", "--out", str(out), *FAST]) == 0
+    cmd, reason = loopback_only([sys.executable, "-m", "astarlab.agents.train", "--seeds", "0", "1",
+                                 "--backend", "ray", "--out", out, *FAST])
+    if cmd is None:
+        pytest.skip(f"no loopback-only namespace for the test's Ray: {reason}")
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=900,
+                         env={**os.environ, "RAY_USAGE_STATS_ENABLED": "0"})
+    assert res.returncode == 0, res.stderr[-3000:]
     runs = [_csv(out / f"seed{s}" / "evaluations.csv") for s in (0, 1)]
     for s in (0, 1):
         assert (out / f"seed{s}" / "model.zip").is_file() and (out / f"seed{s}" / "TRAINING.txt").is_file()

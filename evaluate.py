@@ -314,8 +314,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="process pool size (default 1; results do not depend on it)",
     )  # fmt: skip
     p.add_argument(
-        "--backend", choices=("local", "ray"), default="local",
-        help="local: this machine's process pool (default); ray: each episode a Ray task (astarlab[ray])",
+        "--backend", choices=("local", "ray"), default=None,
+        help="local: this machine's process pool (default; with --suite-file: the file's backend); "
+             "ray: episodes on Ray actors (astarlab[ray])",
     )  # fmt: skip
     p.add_argument(
         "--ray-address", default=None, metavar="ADDRESS",
@@ -422,7 +423,7 @@ def _main_suite_file(args, prog: str) -> int:
         t0 = time.perf_counter()
         kw = run_arguments(spec, r, out=args.out, workers=args.workers, seed=args.seed,
                            episode_timeout=args.episode_timeout, ray_address=args.ray_address,
-                           backend=None if args.backend == "local" else args.backend)  # fmt: skip
+                           backend=args.backend)  # fmt: skip
         table = run(**kw, progress=not args.no_progress, plots=not args.no_plots, resume=args.resume)
         print(f"## {r.name}\n")
         _print_run(table, t0)
@@ -436,6 +437,7 @@ def _with_defaults(args):
     args.seed = 0 if args.seed is None else args.seed
     args.workers = args.workers or 1
     args.episode_timeout = DEFAULT_EPISODE_TIMEOUT if args.episode_timeout is None else args.episode_timeout
+    args.backend = args.backend or "local"
     return args
 
 

@@ -222,6 +222,9 @@ def test_backend_and_ray_address_from_the_file_and_the_command_line(tmp_path, mo
     argv = ["--suite-file", str(path), "--backend", "ray", "--ray-address", "h:2", "--run", "laptop"]
     assert ev.main(argv) == 0
     assert seen == [("ray", "h:2")]  # the command line's backend and address win
+    seen.clear()
+    assert ev.main(["--suite-file", str(path), "--backend", "local", "--run", "cluster"]) == 0
+    assert seen == [("local", None)]  # --backend local overrides a file's backend: ray
 
 
 def test_shipped_suites_are_the_builtin_ones(capsys):

@@ -89,8 +89,11 @@ class AStarLabEnv(gym.Env):
     (:class:`~astarlab.envs.world.World`); the robot senses with a single-line 360-degree
     lidar cast exactly against walls and people. Scenarios: ``"lab"``, ``"random"``
     (procedural rooms and corridors), ``"crossing"`` (the paper's Table 3 set-up: a
-    person crosses the robot's route, five fixed variants) and ``"ros:<map.yaml>"``
-    (any ROS map_server map); see :mod:`astarlab.envs.scenarios`.
+    person crosses the robot's route, five fixed variants), ``"circle_crossing"`` and
+    ``"square_crossing"`` (CrowdNav's test scenarios, Chen et al., ICRA 2019: an open square
+    floor, the robot from (0, -4) to (0, 4), people on a 4 m circle walking to the antipodal
+    point, or between the two sides of a 10 m square) and ``"ros:<map.yaml>"`` (any ROS
+    map_server map); see :mod:`astarlab.envs.scenarios`.
 
     What a policy may use. A planner policy may read the **static map**
     (``env.unwrapped.static_map``, the un-inflated
@@ -162,7 +165,14 @@ class AStarLabEnv(gym.Env):
     farther half); people at their routes' starts, at least
     ``human_min_start_distance`` from the robot. ``"crossing"`` always starts at
     (-4, 0) heading +x with the goal at (4, 0) and has exactly its one scripted person
-    (``num_humans`` is ignored there). When fewer people fit than ``num_humans`` asks
+    (``num_humans`` is ignored there). ``"circle_crossing"`` / ``"square_crossing"`` start at
+    (0, -r) heading +y with the goal at (0, r), ``r = crowd_circle_radius`` (4 m), on an open
+    floor centred on the origin whose border walls lie at least 3 m beyond every start and
+    goal; people are placed by CrowdNav's rules (a start on the circle with +-v/2 noise in x
+    and y walking to its antipode, or a random point of one side of the
+    ``crowd_square_width`` square walking to a random point of the other), redrawn when
+    closer than the two radii + 0.2 m to the robot's start or goal or to earlier people; they
+    stop at their goals. When fewer people fit than ``num_humans`` asks
     for (the robot's part of the map is full at the people's spacing, or ``human_radius``
     is too wide for its passages), the env places those that fit, warns (a
     ``UserWarning`` saying how many were placed of how many asked) and reports the count
@@ -210,7 +220,8 @@ class AStarLabEnv(gym.Env):
     ``social_force``, ``human_policy`` (how people move: ``"social_force"``, Helbing & Molnar's
     model, the default, or ``"orca"``, van den Berg et al.'s ORCA as CrowdNav's people, with the
     walls as obstacles and the robot a non-reciprocating neighbour when
-    ``humans_react_to_robot``), ``safety_margin``, ``min_goal_distance``, ``lidar_beams``,
+    ``humans_react_to_robot``), ``crowd_circle_radius``, ``crowd_square_width``,
+    ``safety_margin``, ``min_goal_distance``, ``lidar_beams``,
     ``lidar_range``, ``lidar_min_range``, ``lidar_noise``, ``observation`` (``"dict"`` or
     ``"flat"``), ``robot_radius``, ``v_max``,
     ``w_max``, ``a_max``, ``alpha_max``, ``dt``, ``substeps``, ``max_episode_seconds``,
@@ -221,6 +232,17 @@ class AStarLabEnv(gym.Env):
     step, ``v_max * dt / substeps < robot_radius`` (else it could jump through a wall
     between two collision checks); the error names the bound and the ``substeps`` that
     would do.
+
+    **Scenario presets.** A scenario may bring config values
+    (:data:`astarlab.envs.scenarios.SCENARIO_PRESETS`): the CrowdNav scenarios bring CrowdNav's
+    people -- ``num_humans=5``, ``human_radius=0.3``, ``human_speed=(1.0, 1.0)``,
+    ``human_policy="orca"``, ``humans_react_to_robot=False`` -- and ``max_episode_seconds=25``.
+    A preset value applies only to keys the user did not set (make kwargs or the ``config``
+    dict, even when set to the default value), as highway-env merges its ``default_config``
+    with the user's: ``gym.make("AStarLab-v0", scenario="circle_crossing", v_max=1.0)`` gets
+    CrowdNav's people and 25 s with the user's ``v_max``. ``reset(options={"scenario": ...})``
+    swaps the presets for that episode (keys set by the user or in the options are kept). The
+    robot's own ``v_max``, ``robot_radius`` and ``goal_tolerance`` are never in a preset.
 
     ## Version History
 
@@ -237,7 +259,9 @@ class AStarLabEnv(gym.Env):
     * v0 (issue 14, same id; same dynamics, the default observation unchanged): config key
       ``observation="flat"``, one Box of goal, lidar, velocity (:data:`~astarlab.envs.FLAT_ORDER`).
     * v0 (issue 16, same id; the default dynamics unchanged): config key ``human_policy="orca"``
-      moves the people by ORCA (:mod:`astarlab.envs.people.orca`) instead of the social force.
+      moves the people by ORCA (:mod:`astarlab.envs.people.orca`) instead of the social force;
+      scenarios ``"circle_crossing"`` and ``"square_crossing"`` (CrowdNav's protocol) with
+      scenario presets applied to the keys the user did not set.
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 10}

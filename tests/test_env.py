@@ -38,6 +38,8 @@ SCENARIOS = [
     "lab",
     "random",
     "crossing",
+    "circle_crossing",
+    "square_crossing",
     pytest.param(f"ros:{TB3}", marks=pytest.mark.skipif(not TB3.exists(), reason="shared data absent")),
 ]
 

@@ -90,7 +90,8 @@ def test_apf_turns_toward_the_force_and_escapes_when_stuck():
 
 # ================================================================== registry
 def test_registry_names_and_errors():
-    assert set(AGENT_NAMES) == {"improved_astar", "astar", "theta_star", "apf", "ppo", "sac", "sb3", "random", "orca"}
+    assert set(AGENT_NAMES) == {"improved_astar", "astar", "theta_star", "apf", "ppo", "sac", "sb3", "random",
+                                "orca"}
     env = _stub_env()
     with pytest.raises(ValueError, match="valid agents.*improved_astar"):
         make_agent("dijkstra", env)

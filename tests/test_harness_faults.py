@@ -272,13 +272,22 @@ def _episodes_in(path: Path) -> int:
         return 0
 
 
+def _default_sigint() -> None:
+    """In the CLI child, before exec: SIGINT unblocked and at its default disposition, as from a terminal,
+    whatever the test process inherited -- a POSIX shell starts a background job (``make test &``,
+    ``nohup``) with SIGINT ignored, and an ignored SIGINT survives exec, so Python would install no
+    ``KeyboardInterrupt`` handler and the signal under test would never arrive."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize(("sig", "code", "workers"), [(signal.SIGINT, 130, "1"), (signal.SIGTERM, 143, "2")])
 def test_a_signal_stops_the_run_quickly_and_keeps_every_finished_episode(tmp_path, sig, code, workers):
     out = tmp_path / "out"
     cmd = [sys.executable, str(ROOT / "evaluate.py"), "--agents", "astar", "--episodes", "200",
            "--humans", "0", "--workers", workers, "--out", str(out), "--no-progress"]  # fmt: skip
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "MPLBACKEND": "Agg"})  # fmt: skip
+                            env={**os.environ, "MPLBACKEND": "Agg"}, preexec_fn=_default_sigint)  # fmt: skip
     try:
         deadline = time.monotonic() + 240
         while _episodes_in(out / "episodes.jsonl") < 2 and time.monotonic() < deadline:
@@ -311,7 +320,7 @@ def test_the_paper_suite_interrupted_writes_its_finished_runs_marked_partial(tmp
     cmd = [sys.executable, str(ROOT / "evaluate.py"), "--suite", "paper", "--out", str(out), "--no-progress",
            "--workers", "1"]  # fmt: skip  # the full suite (~2 min of runs), interrupted after 2 of them
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "MPLBACKEND": "Agg"})  # fmt: skip
+                            env={**os.environ, "MPLBACKEND": "Agg"}, preexec_fn=_default_sigint)  # fmt: skip
     try:
         deadline = time.monotonic() + 300
         while _episodes_in(out / "episodes.jsonl") < 2 and time.monotonic() < deadline:

@@ -405,6 +405,18 @@ def _solve(lines, n, n_obst, vmax, prefx, prefy, proj):
     return x, y, feasible
 
 
+@njit(cache=True, inline="always")
+def _insert_sorted(dist, out, k, d2, item):
+    """Insert ``item`` with key ``d2`` into the ascending ``dist[:k]`` / ``out[:k]``, shifting larger keys
+    one place on (the entry at ``k`` is overwritten): RVO2's insertion of a neighbour."""
+    while k > 0 and dist[k - 1] > d2:
+        dist[k] = dist[k - 1]
+        out[k] = out[k - 1]
+        k -= 1
+    dist[k] = d2
+    out[k] = item
+
+
 @njit(cache=True)
 def select_neighbors(px, py, pos, self_index, neighbor_dist, max_neighbors, out):
     """Indices of the ``max_neighbors`` rows of ``pos`` nearest ``(px, py)`` strictly within
@@ -421,13 +433,7 @@ def select_neighbors(px, py, pos, self_index, neighbor_dist, max_neighbors, out)
             continue
         if m == max_neighbors and d2 >= dist[m - 1]:
             continue
-        k = m if m < max_neighbors else m - 1
-        while k > 0 and dist[k - 1] > d2:
-            dist[k] = dist[k - 1]
-            out[k] = out[k - 1]
-            k -= 1
-        dist[k] = d2
-        out[k] = j
+        _insert_sorted(dist, out, m if m < max_neighbors else m - 1, d2, j)
         if m < max_neighbors:
             m += 1
     return m
@@ -457,13 +463,7 @@ def select_obstacle_edges(px, py, range_sq, ov, onext, cand, nc, out, dist):
         d2 = _seg_dist2(ax, ay, bx, by, px, py)
         if d2 >= range_sq:
             continue
-        k = m
-        while k > 0 and dist[k - 1] > d2:
-            dist[k] = dist[k - 1]
-            out[k] = out[k - 1]
-            k -= 1
-        dist[k] = d2
-        out[k] = a
+        _insert_sorted(dist, out, m, d2, a)
         m += 1
     return m
 

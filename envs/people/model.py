@@ -116,7 +116,8 @@ __all__ = [
     "MODE_STATIC",
     "MODE_WALK",
     "min_wall_clearance",
-    "project_out",
+    "step_motion",
+    "walk_step",
     "project_out_all",
     "robot_avoidance",
     "route_desire",
@@ -332,8 +333,27 @@ def waypoint_update(hs, hi, route_pts, i, x, y, t, h, wptol, react, rx, ry, rr, 
     return events
 
 
-#: public name of the wall projection (the ORCA people step uses it too)
-project_out = _project_out
+@njit(cache=True, inline="always")
+def walk_step(hs, i, vx, vy, h, cand, ncand, rects):
+    """Move person ``i`` by ``h * (vx, vy)`` and project it out of the walls (:func:`_project_out`; squeezed
+    between walls it stays put, at rest); stores position and velocity in ``hs``, returns ``(x, y)``.
+    Both people models (social force, ORCA) end their integration step with it."""
+    x = hs[i, HS_X] + h * vx
+    y = hs[i, HS_Y] + h * vy
+    x, y, vx, vy, ok = _project_out(x, y, vx, vy, hs[i, HS_R], cand[i], ncand[i], rects)
+    if not ok:  # squeezed between walls: stay put
+        x, y, vx, vy = hs[i, HS_X], hs[i, HS_Y], 0.0, 0.0
+    hs[i, HS_X], hs[i, HS_Y], hs[i, HS_VX], hs[i, HS_VY] = x, y, vx, vy
+    return x, y
+
+
+@njit(cache=True, inline="always")
+def step_motion(motion, hs, dt):
+    """Columns 2-3 of ``motion`` (columns 0-1 hold the step's start positions): the mean velocity."""
+    inv = 1.0 / dt
+    for i in range(hs.shape[0]):
+        motion[i, 2] = (hs[i, HS_X] - motion[i, 0]) * inv
+        motion[i, 3] = (hs[i, HS_Y] - motion[i, 1]) * inv
 
 
 #: the largest share of a person's radius one social-force integration step may move them
@@ -543,20 +563,12 @@ def social_force_step(hs, hi, route_pts, t0, dt, nsub, params, rx, ry, rr, rects
             if sp > vm:
                 vx *= vm / sp
                 vy *= vm / sp
-            x = hs[i, HS_X] + h * vx
-            y = hs[i, HS_Y] + h * vy
-            x, y, vx, vy, ok = _project_out(x, y, vx, vy, hs[i, HS_R], cand[i], ncand[i], rects)
-            if not ok:  # squeezed between walls: stay put
-                x, y, vx, vy = hs[i, HS_X], hs[i, HS_Y], 0.0, 0.0
-            hs[i, HS_X], hs[i, HS_Y], hs[i, HS_VX], hs[i, HS_VY] = x, y, vx, vy
+            x, y = walk_step(hs, i, vx, vy, h, cand, ncand, rects)
             # waypoint bookkeeping and stuck detection
             events += waypoint_update(
                 hs, hi, route_pts, i, x, y, t, h, wptol, react, rx, ry, rr, stuck_t, stuck_d, held[i]
             )
-    inv = 1.0 / dt
-    for i in range(H):
-        motion[i, 2] = (hs[i, HS_X] - motion[i, 0]) * inv
-        motion[i, 3] = (hs[i, HS_Y] - motion[i, 1]) * inv
+    step_motion(motion, hs, dt)
     return motion, events
 
 

@@ -21,7 +21,7 @@ RVO2's ``doStep``):
    When the neighbours (not the walls) hold a person below ``keep_right_slow`` of its speed,
    the preference is turned right by ``keep_right_turn`` (the keep-right deadlock rule of
    :func:`~astarlab.planners.orca_velocity`: pure ORCA deadlocks in symmetric scenes);
-3. moves by it for the step; the social force's hard wall projection (:func:`~.model.project_out`)
+3. moves by it for the step; the social force's hard wall projection (:func:`~.model.walk_step`)
    stays as a backstop, and the waypoint advance, stuck detection and events are the social
    force's (:func:`~.model.waypoint_update`).
 
@@ -50,8 +50,9 @@ from .model import (
     HS_X,
     HS_Y,
     MODE_STATIC,
-    project_out,
     route_desire,
+    step_motion,
+    walk_step,
     waypoint_update,
 )
 from .params import P_ARRIVE, P_REACT, P_STUCK_D, P_STUCK_T, P_WPTOL
@@ -237,19 +238,10 @@ def orca_people_step(hs, hi, route_pts, t0, dt, nsub, sfp, op, robot, rects, bin
                 hs[i, HS_VX] = 0.0
                 hs[i, HS_VY] = 0.0
                 continue
-            vx, vy = newv[i, 0], newv[i, 1]
-            x = hs[i, HS_X] + h * vx
-            y = hs[i, HS_Y] + h * vy
-            x, y, vx, vy, ok = project_out(x, y, vx, vy, hs[i, HS_R], cand[i], ncand[i], rects)
-            if not ok:  # squeezed between walls: stay put
-                x, y, vx, vy = hs[i, HS_X], hs[i, HS_Y], 0.0, 0.0
-            hs[i, HS_X], hs[i, HS_Y], hs[i, HS_VX], hs[i, HS_VY] = x, y, vx, vy
+            x, y = walk_step(hs, i, newv[i, 0], newv[i, 1], h, cand, ncand, rects)
             events += waypoint_update(
                 hs, hi, route_pts, i, x, y, t, h, wptol, react, robot[0], robot[1], robot[4], stuck_t,
                 stuck_d, 0.0,
             )
-    inv = 1.0 / dt
-    for i in range(H):
-        motion[i, 2] = (hs[i, HS_X] - motion[i, 0]) * inv
-        motion[i, 3] = (hs[i, HS_Y] - motion[i, 1]) * inv
+    step_motion(motion, hs, dt)
     return motion, events

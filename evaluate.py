@@ -196,7 +196,8 @@ from astarlab.evaluation.suite_file import (
     run_arguments,
     select_run,
 )
-from astarlab.evaluation.suites import CROWD, QUICK
+from astarlab.evaluation.suites import CROWD as CROWD
+from astarlab.evaluation.suites import QUICK
 from astarlab.evaluation.suites import suite_crowd as suite_crowd
 from astarlab.evaluation.suites import suite_quick as suite_quick
 from astarlab.evaluation.table import Table as Table
@@ -382,7 +383,7 @@ def _main_run(args) -> Table:
                          plots=not args.no_plots, episode_timeout=args.episode_timeout or None,
                          resume=args.resume, video=args.video, backend=args.backend,
                          ray_address=args.ray_address)  # fmt: skip
-    base = {"quick": QUICK, "crowd": CROWD}.get(args.suite, {})  # crowd (a tuple of runs): handled above
+    base = QUICK if args.suite == "quick" else {}
     agents = args.agents or list(base.get("agents", DEFAULT_AGENTS))
     scenario = args.scenario or base.get("scenario", "lab")
     episodes = args.episodes or base.get("episodes", 20)

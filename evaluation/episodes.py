@@ -169,6 +169,9 @@ def pack_trajectory(traj: dict) -> dict:
     for key in (k for k in PEOPLE_KEYS if k in traj):
         hs = traj[key]
         h = max((len(a) for a in hs), default=0)
+        if all(len(a) == h for a in hs):  # the usual case, one stack (h == 0 too)
+            out[key] = np.asarray(hs, dtype=float).reshape(len(hs), h, 2)
+            continue
         arr = np.full((len(hs), h, 2), np.nan)
         for i, a in enumerate(hs):
             arr[i, : len(a)] = a
@@ -291,11 +294,13 @@ def _drive(env, spec: AgentSpec, seed: int, reset_options: dict | None, max_step
     row["episode_wall_s"] = time.perf_counter() - t_wall0 - ep.render_s
     if ep.video is not None:
         ep.video.close(keep=True)
-    _fill_metrics(row, ep.traj, env)
-    return row, pack_trajectory(ep.traj)
+    traj = pack_trajectory(ep.traj)
+    _fill_metrics(row, traj, env)
+    return row, traj
 
 
 def _fill_metrics(row: dict, traj: dict, env) -> None:
+    """The metrics columns of ``row`` from the packed trajectory ``traj`` (:func:`pack_trajectory`)."""
     n = len(traj["t"])
     if n == 0:
         return

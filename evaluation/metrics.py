@@ -260,26 +260,34 @@ _GEO_CACHE: dict = {}
 def optimal_length(grid, start_xy, goal_xy, robot_radius: float) -> float:
     """Geodesic optimum (m) from ``start_xy`` to ``goal_xy`` on ``grid`` inflated by ``robot_radius``.
 
-    Uses :func:`astarlab.planners.geodesic_distance` (8-connected, no corner cutting). If the start
-    cell is blocked by the inflation (a robot starting close to a wall), the nearest reachable cell
-    within two radii is used, plus the straight distance to it. ``inf`` if unreachable.
+    8-connected, no corner cutting: one exact search (:func:`astarlab.planners.astar` with jump point
+    search and the octile heuristic: the optimal 8-connected length, ~0.3 ms on the lab map against
+    ~11 ms for the whole geodesic field) on the inflated grid, which is built once per grid object and radius
+    (:func:`astarlab.envs.maps.inflated`), with the goal cell kept free. If the start cell is blocked by
+    the inflation (a robot starting close to a wall) or cut off from the goal, the nearest reachable
+    cell within two radii is used, plus the straight distance to it: that case reads the whole
+    geodesic field to the goal (:func:`astarlab.planners.geodesic_distance`). ``inf`` if unreachable.
     """
-    from astarlab.planners import geodesic_distance  # on use: astarlab.planners loads numba
+    from astarlab.envs.maps import inflated as inflated_cached  # on use: loads numba
+    from astarlab.planners import astar, geodesic_distance
 
     goal_cell = tuple(int(v) for v in grid.world_to_cell(goal_xy))
+    inflated = inflated_cached(grid, float(robot_radius))
+    if inflated.in_bounds(goal_cell) and inflated.occupied[goal_cell]:
+        inflated = inflated.copy()
+        inflated.occupied[goal_cell] = False
+    r, c = (int(v) for v in grid.world_to_cell(start_xy))
+    if inflated.in_bounds((r, c)) and not inflated.occupied[r, c]:
+        res = astar(inflated, (r, c), goal_cell, heuristic="octile", jump_points=True)  # goal off grid: raises
+        if res.found:
+            return float(res.length)
     key = (id(grid), round(float(robot_radius), 6), goal_cell)
     hit = _GEO_CACHE.get(key)
     if hit is None or hit[1] is not grid:
-        inflated = grid.inflate(robot_radius)
-        if inflated.in_bounds(goal_cell):
-            inflated.occupied[goal_cell] = False
         if len(_GEO_CACHE) > 64:
             _GEO_CACHE.clear()
         hit = _GEO_CACHE[key] = (geodesic_distance(inflated, goal_cell), grid)  # grid kept: id() stays valid
     field_ = hit[0]
-    r, c = (int(v) for v in grid.world_to_cell(start_xy))
-    if grid.in_bounds((r, c)) and np.isfinite(field_[r, c]):
-        return float(field_[r, c])
     k = max(1, int(math.ceil(2 * robot_radius / grid.resolution)))
     r0, r1 = max(0, r - k), min(grid.height, r + k + 1)
     c0, c1 = max(0, c - k), min(grid.width, c + k + 1)
@@ -289,7 +297,6 @@ def optimal_length(grid, start_xy, goal_xy, robot_radius: float) -> float:
     extra = np.hypot(centres[..., 0] - start_xy[0], centres[..., 1] - start_xy[1])
     total = np.where(np.isfinite(sub), sub + extra, np.inf)
     return float(np.min(total)) if total.size else math.inf
-
 
 
 # ======================================================================================== social metrics

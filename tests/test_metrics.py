@@ -319,3 +319,56 @@ def test_table_markdown_and_access():
     assert lines[0] == "| a | B |"
     assert lines[2] == "| 1 | 2.500 [2.000, 3.000] |"
     assert lines[3] == "| 2 | – |"
+
+
+def _field_optimum(grid, start_xy, goal_xy, radius):
+    """The reference: the whole geodesic field to the goal (Dijkstra, tested against scipy) on the grid
+    inflated by ``radius`` (goal cell freed), read at the start cell."""
+    from astarlab.planners import geodesic_distance
+
+    inf = grid.inflate(radius)
+    goal = tuple(int(v) for v in grid.world_to_cell(goal_xy))
+    inf.occupied[goal] = False
+    start = tuple(int(v) for v in grid.world_to_cell(start_xy))
+    return float(geodesic_distance(inf, goal)[start])
+
+
+def test_optimal_length_equals_the_geodesic_field_on_the_lab_map():
+    from astarlab.envs.maps import lab_map
+    from astarlab.evaluation.metrics import optimal_length
+
+    grid = lab_map()
+    free = np.argwhere(~grid.inflate(0.2).occupied)
+    rng = np.random.default_rng(7)
+    for _ in range(25):
+        s, g = (grid.cell_to_world(free[rng.integers(len(free))]) for _ in range(2))
+        ref = _field_optimum(grid, s, g, 0.2)
+        assert math.isfinite(ref)
+        assert optimal_length(grid, s, g, 0.2) == pytest.approx(ref, rel=1e-12)
+
+
+def test_optimal_length_blocked_start_cut_off_start_and_unreachable_goal():
+    from astarlab.evaluation.metrics import optimal_length
+    from astarlab.planners import OccupancyGrid
+
+    occ = np.zeros((40, 60), bool)
+    occ[:, 30] = True  # a wall splits the room: the right half is cut off
+    occ[10:30, 10] = True
+    grid = OccupancyGrid.from_array(occ, resolution=0.1)
+    goal = grid.cell_to_world((20, 5))
+    # a start inside the inflation (0.05 m from the wall at col 10): the nearest reachable cell within two
+    # radii plus the straight distance to it, computed here by brute force over the field
+    start = np.array(grid.cell_to_world((20, 11)))
+    from astarlab.planners import geodesic_distance
+
+    inf = grid.inflate(0.25)
+    assert inf.occupied[20, 11]
+    field_ = geodesic_distance(inf, (20, 5))
+    best = min(field_[r, c] + math.dist(grid.cell_to_world((r, c)), start)
+               for r in range(15, 26) for c in range(6, 17) if math.isfinite(field_[r, c]))
+    assert optimal_length(grid, start, goal, 0.25) == pytest.approx(best, rel=1e-12)
+    # a start on the far side of the splitting wall: no reachable cell near it
+    assert optimal_length(grid, grid.cell_to_world((20, 45)), goal, 0.25) == math.inf
+    # a goal off the grid is an error, not a number
+    with pytest.raises(ValueError, match="goal"):
+        optimal_length(grid, start, (-5.0, -5.0), 0.25)

@@ -14,7 +14,10 @@ Each configuration runs :func:`astarlab.evaluate.run` (``--agent``, default ``im
   untimed :data:`WARM_EPISODES`-episode run (:func:`~astarlab.evaluation.ray_backend.keep_actors`
   keeps them), and then times the run: everything per episode is inside (submission, the episode on
   an actor, the row and trajectory back through the object store, the journal callback), the
-  cluster's and the actors' start-up are not.
+  cluster's and the actors' start-up are not. It also prints the CPU time per episode that each kind
+  of process spent during the timed run -- the actors (``ray::EpisodeRunner``), the driver, and Ray's
+  daemons (raylets, GCS, dashboard / runtime-env agents), which on this machine share the two cores
+  with the actors.
 * **Overhead per episode** of a parallel run with ``C`` CPUs: ``(C x wall - sum of the run's own
   episode_wall_s) / episodes`` -- the CPU time per episode not spent inside an episode (goal <= 10 ms
   for Ray). Episodes slowed by CPU contention (Ray's daemons, the driver) hide part of it, so the
@@ -51,12 +54,16 @@ run(episodes=1, **kw)  # this process: imports, kernels
 ray.init(address=address, log_to_driver=False)
 with ray_backend.keep_actors():
     run(episodes=warm, backend="ray", ray_address=address, **kw)  # the actors: start-up, warm-up
-    t0 = time.perf_counter()
+    print("READY", flush=True)  # the benchmark reads the cluster's CPU times, then answers
+    sys.stdin.readline()
+    c0, t0 = time.process_time(), time.perf_counter()
     table = run(episodes=episodes, backend="ray", ray_address=address, **kw)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    print("DONE", flush=True)
+    sys.stdin.readline()
 rows = [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in table.episodes]
 inside = sum(r["episode_wall_s"] or 0.0 for r in table.episodes)
-print("RESULT" + json.dumps({"wall": wall, "inside": inside, "rows": rows}))
+print("RESULT" + json.dumps({"wall": wall, "inside": inside, "driver_cpu": cpu, "rows": rows}))
 """
 
 
@@ -80,9 +87,37 @@ def timed(label: str, cpus: int, episodes: int, agent: str, w1_episode=None, **k
     return res
 
 
+def _cpu_times(procs) -> dict:
+    """``pid -> (group, CPU seconds)`` of psutil processes (group: the ``ray::`` title or the name)."""
+    import psutil
+
+    out = {}
+    for p in procs:
+        try:
+            t = p.cpu_times()
+            title = (p.cmdline() or [""])[0]
+            out[p.pid] = (title if title.startswith("ray::") else p.name(), t.user + t.system)
+        except psutil.Error:
+            pass
+    return out
+
+
+def _until(driver, word: str) -> None:
+    for line in driver.stdout:
+        if line.strip() == word:
+            return
+    raise SystemExit(f"the Ray driver ended before printing {word}:\n{driver.stderr.read()[-3000:]}")
+
+
 def timed_ray(episodes: int, agent: str, w1_episode: float) -> dict:
-    """The Ray run on a fresh two-node cluster, from a driver in the cluster's namespace."""
-    from astarlab.evaluation.ray_cluster import local_cluster, namespace_prefix, wildcard_listeners
+    """The Ray run on a fresh two-node cluster, from a driver in the cluster's namespace; also the CPU
+    time each kind of cluster process spent during the timed run (read from /proc via psutil)."""
+    from astarlab.evaluation.ray_cluster import (
+        cluster_processes,
+        local_cluster,
+        namespace_prefix,
+        wildcard_listeners,
+    )
 
     with local_cluster(nodes=2, cpus_per_node=1, isolate=True) as cluster:
         where = "a loopback-only network namespace" if cluster.isolated else (
@@ -91,11 +126,26 @@ def timed_ray(episodes: int, agent: str, w1_episode: float) -> dict:
               f"{wildcard_listeners(cluster)}", flush=True)  # fmt: skip
         env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
         argv = [sys.executable, "-c", RAY_DRIVER, agent, str(episodes), cluster.address, str(WARM_EPISODES)]
-        res = subprocess.run(cluster.command(argv), capture_output=True, text=True, env=env)
-    if res.returncode or "RESULT" not in res.stdout:
-        raise SystemExit(f"the Ray driver failed (exit {res.returncode}):\n{res.stderr[-3000:]}")
-    out = json.loads(res.stdout.split("RESULT", 1)[1])
+        with subprocess.Popen(cluster.command(argv), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, env=env) as driver:  # fmt: skip
+            _until(driver, "READY")
+            before = _cpu_times(cluster_processes(cluster))
+            driver.stdin.write("\n")
+            driver.stdin.flush()
+            _until(driver, "DONE")
+            after = _cpu_times(cluster_processes(cluster))
+            driver.stdin.write("\n")
+            driver.stdin.flush()
+            stdout, stderr = driver.communicate()
+    if driver.returncode or "RESULT" not in stdout:
+        raise SystemExit(f"the Ray driver failed (exit {driver.returncode}):\n{stderr[-3000:]}")
+    out = json.loads(stdout.split("RESULT", 1)[1])
     rep = _report("ray, 2-node cluster", 2, episodes, out["wall"], out["inside"], w1_episode)
+    groups: dict[str, float] = {"driver": out["driver_cpu"]}
+    for pid, (group, t) in after.items():
+        groups[group] = groups.get(group, 0.0) + t - before.get(pid, (group, 0.0))[1]
+    print("  CPU per episode during the timed run: " + ", ".join(
+        f"{g} {1000 * t / episodes:.1f} ms" for g, t in sorted(groups.items(), key=lambda kv: -kv[1])))
     rep["rows"] = out["rows"]
     return rep
 

@@ -278,7 +278,7 @@ def optimal_length(grid, start_xy, goal_xy, robot_radius: float) -> float:
         inflated.occupied[goal_cell] = False
     r, c = (int(v) for v in grid.world_to_cell(start_xy))
     if inflated.in_bounds((r, c)) and not inflated.occupied[r, c]:
-        res = astar(inflated, (r, c), goal_cell, heuristic="octile", jump_points=True)  # goal off grid: raises
+        res = astar(inflated, (r, c), goal_cell, heuristic="octile", jump_points=True)  # goal off grid: raise
         if res.found:
             return float(res.length)
     key = (id(grid), round(float(robot_radius), 6), goal_cell)

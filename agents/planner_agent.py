@@ -95,6 +95,11 @@ decays after ``decay_time`` seconds. Then:
   ``backoff_clear_dist`` behind, the robot backs off at ``backoff_speed``.
 * *off path* / *no progress* -- farther than ``max_path_deviation`` from the path (after a
   back-off), or no progress for ``stuck_time``: replan (same acceptance rule).
+* *arrival* -- the episode succeeds once the robot's centre is within ``goal_tolerance`` of the goal,
+  so the blockage checks above look at the path only up to where it enters the disc of radius
+  ``goal_tolerance - goal_reach_margin`` (0.05 m) around the goal: a person standing at the goal
+  itself does not hold the robot short of a goal region it can reach (the collision monitor still
+  keeps its distance).
 
 **Control cycle.** Each step the agent updates the costmap and decides its mode
 (``PlannerAgent._decide``): ``no_path`` (waiting for a first plan: hold), ``follow`` (path clear
@@ -186,6 +191,7 @@ class PlannerAgent(RoutePlanning, Agent):
         "window_margin": 1.5,
         "max_path_deviation": 0.75,
         "stuck_time": 3.0,
+        "goal_reach_margin": 0.05,
         # collision monitor (astarlab.agents.collision_monitor)
         **MONITOR_DEFAULTS,
         "seed": None,
@@ -292,6 +298,7 @@ class PlannerAgent(RoutePlanning, Agent):
         self._best_prog = -math.inf
         self._t_progress = float(info.get("time", 0.0))
         self._goal = np.asarray(info["goal"], dtype=np.float64)
+        self._arrival = (None, math.inf)
         self.controller.set_path(np.asarray(info["pose"], dtype=np.float64)[None, :2])
         self.path = None
         pose = np.asarray(info["pose"], dtype=np.float64)
@@ -376,8 +383,7 @@ class PlannerAgent(RoutePlanning, Agent):
             ctrl = self.controller
             ctrl.update_progress(pose[0], pose[1])
             s_proj = ctrl.s
-            s_block = self._costmap.blocked(ctrl.path, ctrl.cum, s_proj,
-                                            s_proj + self.params["replan_check_dist"], t)
+            s_block = self._blocked(ctrl, s_proj, s_proj + self.params["replan_check_dist"], t)
             if s_block >= 0:
                 mode = self._state_blocked(pose, t, s_proj, s_block, can_replan)
             else:
@@ -411,7 +417,8 @@ class PlannerAgent(RoutePlanning, Agent):
             s_proj, s_block = self._replan_blocked(pose, t, s_proj, s_block, standing)
         mode = FOLLOW
         if s_block >= 0:
-            if self._footprint_blocked(ctrl, s_proj, s_proj + p["block_stop_dist"]):
+            s_stop = min(s_proj + p["block_stop_dist"], self._arrival_arc(ctrl))
+            if self._footprint_blocked(ctrl, s_proj, s_stop):
                 mode = HOLD
                 if self._hold_t0 is None:
                     self._hold_t0 = t
@@ -434,8 +441,25 @@ class PlannerAgent(RoutePlanning, Agent):
                         t - self._last_global_t >= p["wait_global_period"] - 1e-9)
         if self._replan(pose, t, s_block, allow_global=allow_global):
             s_proj = ctrl.s
-            s_block = self._costmap.blocked(ctrl.path, ctrl.cum, s_proj, s_proj + p["block_stop_dist"], t)
+            s_block = self._blocked(ctrl, s_proj, s_proj + p["block_stop_dist"], t)
         return s_proj, s_block
+
+    def _blocked(self, ctrl, s0: float, s1: float, t: float) -> float:
+        """The costmap's first blocked arc of the path between ``s0`` and ``s1``, looked for only up to
+        where the path enters the goal region (:meth:`_arrival_arc`); -1 if none."""
+        s1 = min(s1, self._arrival_arc(ctrl))
+        if s1 < s0:
+            return -1.0
+        return self._costmap.blocked(ctrl.path, ctrl.cum, s0, s1, t)
+
+    def _arrival_arc(self, ctrl) -> float:
+        """Arc length at which the path first comes within ``goal_tolerance - goal_reach_margin`` of the
+        goal (the path's length if it never does); cached per path."""
+        path = ctrl.path
+        if self._arrival[0] is not path:
+            r = max(0.0, self.goal_tolerance - self.params["goal_reach_margin"])
+            self._arrival = (path, arc_into_disc(path, ctrl.cum, self._goal, r))
+        return self._arrival[1]
 
     def _state_clear(self, pose, t: float, s_proj: float, can_replan: bool) -> str:
         """The path is clear ahead: follow it; farther than ``max_path_deviation`` from it (after a
@@ -549,6 +573,32 @@ def _check_plan_kwargs(method: str, kwargs: dict) -> None:
         plan(probe, (0, 0), (0, 1), method=method, **kwargs)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"parameter plan_kwargs: {exc}") from None
+
+
+def arc_into_disc(path, cum, centre, radius: float) -> float:
+    """Smallest arc length ``s`` at which the polyline ``path`` (``(N, 2)``, arc lengths ``cum``) is within
+    ``radius`` of ``centre``; ``cum[-1]`` if it never is. Per segment ``p + u (q - p)``, ``u`` in
+    ``[0, 1]``: the smaller root of ``|p + u d - c|^2 = radius^2`` (0 if ``p`` is already inside)."""
+    pts = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+    cum = np.asarray(cum, dtype=np.float64)
+    c = np.asarray(centre, dtype=np.float64)[:2]
+    if len(pts) == 0:
+        return 0.0
+    if len(pts) == 1:
+        return 0.0 if math.hypot(*(pts[0] - c)) <= radius else float(cum[-1])
+    p, d = pts[:-1], np.diff(pts, axis=0)
+    f = p - c
+    a = np.sum(d * d, axis=1)
+    b = np.sum(f * d, axis=1)
+    c0 = np.sum(f * f, axis=1) - radius * radius
+    disc = b * b - a * c0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(c0 <= 0, 0.0, (-b - np.sqrt(np.maximum(disc, 0.0))) / a)
+    hit = (c0 <= 0) | ((a > 0) & (disc >= 0) & (u >= 0) & (u <= 1))
+    if not hit.any():
+        return float(cum[-1])
+    i = int(np.argmax(hit))
+    return float(cum[i] + u[i] * (cum[i + 1] - cum[i]))
 
 
 def _point(ctrl: RegulatedPurePursuit, s: float):

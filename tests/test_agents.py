@@ -285,6 +285,38 @@ def test_person_blocking_a_corridor_makes_the_agent_wait_or_detour():
     assert info["min_human_distance"] > 0 and info["min_obstacle_distance"] > 0
 
 
+def test_arc_into_disc_matches_dense_sampling():
+    from astarlab.agents.planner_agent import arc_into_disc
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        pts = rng.uniform(-2, 2, (int(rng.integers(1, 7)), 2))
+        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        c, r = rng.uniform(-2, 2, 2), float(rng.uniform(0.0, 1.5))
+        s = np.linspace(0.0, cum[-1], 200_001)  # brute force: the first dense sample inside the disc
+        xy = np.column_stack([np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])])
+        inside = np.hypot(*(xy - c).T) <= r
+        want = s[np.argmax(inside)] if inside.any() else cum[-1]
+        assert arc_into_disc(pts, cum, c, r) == pytest.approx(want, abs=2e-4 + cum[-1] / 200_000)
+
+
+@pytest.mark.parametrize("tracker", ["pure_pursuit", "stop_and_turn"])
+def test_a_person_standing_beyond_the_goal_does_not_hold_the_robot_short_of_it(tracker):
+    from astarlab.envs.scenarios import HumanSpec
+
+    # The crossing room's route (-4, 0) -> (4, 0); a person stands 0.35 m past the goal, so the robot's
+    # footprint at the goal point itself would touch them, while the goal region (0.25 m) is reachable.
+    options = {"humans": [HumanSpec(np.array([[4.35, 0.0]]), 0.0, "static", loop=False)]}
+    outcomes = {}
+    for margin in (0.25, 0.05):  # goal_reach_margin = goal_tolerance: blockage checked up to the goal point
+        env = _make_env(scenario="crossing", max_episode_seconds=40.0)
+        agent = make_agent("improved_astar", env, tracker=tracker, goal_reach_margin=margin)
+        info, _ = _episode(env, agent, options=options)
+        outcomes[margin] = info["outcome"]
+        assert info["min_human_distance"] > 0.05
+    assert outcomes == {0.25: "timeout", 0.05: "success"}
+
+
 def test_apf_reaches_the_goal_in_an_open_room():
     env = _make_env(scenario="crossing", max_episode_seconds=40.0)
     agent = make_agent("apf", env, seed=0)

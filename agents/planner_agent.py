@@ -121,6 +121,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..planners.geometry import arc_into_disc
 from ..planners.grid import OccupancyGrid
 from .base import Agent
 from .collision_monitor import DEFAULTS as MONITOR_DEFAULTS
@@ -573,32 +574,6 @@ def _check_plan_kwargs(method: str, kwargs: dict) -> None:
         plan(probe, (0, 0), (0, 1), method=method, **kwargs)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"parameter plan_kwargs: {exc}") from None
-
-
-def arc_into_disc(path, cum, centre, radius: float) -> float:
-    """Smallest arc length ``s`` at which the polyline ``path`` (``(N, 2)``, arc lengths ``cum``) is within
-    ``radius`` of ``centre``; ``cum[-1]`` if it never is. Per segment ``p + u (q - p)``, ``u`` in
-    ``[0, 1]``: the smaller root of ``|p + u d - c|^2 = radius^2`` (0 if ``p`` is already inside)."""
-    pts = np.asarray(path, dtype=np.float64).reshape(-1, 2)
-    cum = np.asarray(cum, dtype=np.float64)
-    c = np.asarray(centre, dtype=np.float64)[:2]
-    if len(pts) == 0:
-        return 0.0
-    if len(pts) == 1:
-        return 0.0 if math.hypot(*(pts[0] - c)) <= radius else float(cum[-1])
-    p, d = pts[:-1], np.diff(pts, axis=0)
-    f = p - c
-    a = np.sum(d * d, axis=1)
-    b = np.sum(f * d, axis=1)
-    c0 = np.sum(f * f, axis=1) - radius * radius
-    disc = b * b - a * c0
-    with np.errstate(invalid="ignore", divide="ignore"):
-        u = np.where(c0 <= 0, 0.0, (-b - np.sqrt(np.maximum(disc, 0.0))) / a)
-    hit = (c0 <= 0) | ((a > 0) & (disc >= 0) & (u >= 0) & (u <= 1))
-    if not hit.any():
-        return float(cum[-1])
-    i = int(np.argmax(hit))
-    return float(cum[i] + u[i] * (cum[i + 1] - cum[i]))
 
 
 def _point(ctrl: RegulatedPurePursuit, s: float):

@@ -286,7 +286,7 @@ def test_person_blocking_a_corridor_makes_the_agent_wait_or_detour():
 
 
 def test_arc_into_disc_matches_dense_sampling():
-    from astarlab.agents.planner_agent import arc_into_disc
+    from astarlab.planners.geometry import arc_into_disc
 
     rng = np.random.default_rng(3)
     for _ in range(200):

@@ -37,6 +37,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 
 from astarlab.evaluate import TIMING_COLUMNS, run
@@ -102,11 +103,15 @@ def _cpu_times(procs) -> dict:
     return out
 
 
-def _until(driver, word: str) -> None:
+def _until(driver, word: str, err) -> None:
+    """Read the driver's stdout up to the line ``word``; its stderr (the file ``err``) if it ends first."""
     for line in driver.stdout:
         if line.strip() == word:
             return
-    raise SystemExit(f"the Ray driver ended before printing {word}:\n{driver.stderr.read()[-3000:]}")
+    driver.wait()
+    err.seek(0)
+    tail = err.read()[-3000:]
+    raise SystemExit(f"the Ray driver ended (exit {driver.returncode}) before printing {word}:\n{tail}")
 
 
 def timed_ray(episodes: int, agent: str, w1_episode: float) -> dict:
@@ -126,17 +131,20 @@ def timed_ray(episodes: int, agent: str, w1_episode: float) -> dict:
               f"{wildcard_listeners(cluster)}", flush=True)  # fmt: skip
         env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
         argv = [sys.executable, "-c", RAY_DRIVER, agent, str(episodes), cluster.address, str(WARM_EPISODES)]
-        with subprocess.Popen(cluster.command(argv), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True, env=env) as driver:  # fmt: skip
-            _until(driver, "READY")
+        err = tempfile.TemporaryFile("w+")  # not a pipe: nobody reads it until the driver ends
+        with err, subprocess.Popen(cluster.command(argv), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                   stderr=err, text=True, env=env) as driver:  # fmt: skip
+            _until(driver, "READY", err)
             before = _cpu_times(cluster_processes(cluster))
             driver.stdin.write("\n")
             driver.stdin.flush()
-            _until(driver, "DONE")
+            _until(driver, "DONE", err)
             after = _cpu_times(cluster_processes(cluster))
             driver.stdin.write("\n")
             driver.stdin.flush()
-            stdout, stderr = driver.communicate()
+            stdout, _ = driver.communicate()
+            err.seek(0)
+            stderr = err.read()
     if driver.returncode or "RESULT" not in stdout:
         raise SystemExit(f"the Ray driver failed (exit {driver.returncode}):\n{stderr[-3000:]}")
     out = json.loads(stdout.split("RESULT", 1)[1])

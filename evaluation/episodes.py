@@ -336,11 +336,10 @@ def _fill_metrics(row: dict, traj: dict, env) -> None:
 
 
 def _people_array(traj: dict, key: str) -> np.ndarray:
-    """``traj[key]`` as an (N+1, H, 2) array (recorded lists packed; absent: NaN like ``humans``)."""
+    """``traj[key]`` of the packed trajectory as an (N+1, H, 2) array (absent: NaN like ``humans``)."""
     if key not in traj:
         return np.full_like(_people_array(traj, "humans"), np.nan)
-    v = traj[key]
-    return pack_trajectory({key: v})[key] if isinstance(v, list) else np.asarray(v, dtype=float)
+    return np.asarray(traj[key], dtype=float)
 
 
 def _fill_social(row: dict, traj: dict, t, xy, th, hum, radius: float) -> None:

@@ -15,6 +15,10 @@ dashboard, no log monitor, every port given on 127.0.0.1.
   (:meth:`Cluster.command`), and :func:`wildcard_listeners` checks that nothing in it listens
   elsewhere. Where namespaces are not permitted, ``isolate=True`` falls back to the plain cluster and
   :attr:`Cluster.isolated` is False (its servers then listen on every interface).
+* **Authentication.** The cluster has a token of its own (a random one in ``<temp_dir>/auth_token``,
+  given to every ``ray start`` as ``RAY_AUTH_TOKEN_PATH``): Ray 2.61 turned token authentication on by
+  default and its ``ray start`` refuses to start without one. :meth:`Cluster.command` passes the same
+  variable to the driver it runs; Rays before 2.61 ignore it.
 * **Stopping.** Exactly this cluster's processes are killed -- those whose command line names its temp
   dir or its address, their children, and the namespace's holder process -- never ``ray stop``, which
   would stop every Ray on the machine. :func:`local_cluster` does it on exit, also when the body raised.
@@ -28,6 +32,7 @@ import contextlib
 import functools
 import json
 import os
+import secrets
 import shutil
 import socket
 import subprocess
@@ -46,6 +51,10 @@ NODE_PORT_OPTIONS = (
     "--metrics-export-port",
 )
 LOOPBACK = {"127.0.0.1", "::1", "::ffff:127.0.0.1"}
+#: Ray's variable naming the token file of token authentication (the default of ``ray start`` from
+#: Ray 2.61 on, which refuses to start a cluster without a token; older Rays ignore it).
+TOKEN_ENV = "RAY_AUTH_TOKEN_PATH"
+TOKEN_FILE = "auth_token"
 #: Ways to get a loopback-only network namespace, tried in order (root; then an unprivileged user).
 UNSHARE = (("unshare", "--net"), ("unshare", "--user", "--map-root-user", "--net"))
 _LO_UP = "ip link set lo up"
@@ -79,9 +88,15 @@ class Cluster:
     def isolated(self) -> bool:
         return bool(self.enter)
 
+    @property
+    def token_path(self) -> str:
+        """The file with the cluster's authentication token (see :func:`start_local_cluster`)."""
+        return os.path.join(self.temp_dir, TOKEN_FILE)
+
     def command(self, argv) -> list[str]:
-        """``argv`` run inside the cluster's network namespace (as is when not isolated)."""
-        return [*self.enter, *map(str, argv)]
+        """``argv`` run inside the cluster's network namespace (as is when not isolated), with
+        ``RAY_AUTH_TOKEN_PATH`` naming the cluster's token, so a driver it starts can connect."""
+        return [*self.enter, "env", f"{TOKEN_ENV}={self.token_path}", *map(str, argv)]
 
 
 @functools.lru_cache(maxsize=1)
@@ -136,9 +151,18 @@ def free_ports(n: int) -> list[int]:
             s.close()
 
 
-def _ray_start(enter: tuple, args: list[str], timeout: float) -> None:
+def _write_token(cluster: Cluster) -> None:
+    """A fresh random token (as ``ray get-auth-token --generate`` makes: 32 random bytes in hex) in the
+    cluster's temp dir, readable by this user only."""
+    fd = os.open(cluster.token_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    with os.fdopen(fd, "w") as f:
+        f.write(secrets.token_hex(32))
+
+
+def _ray_start(cluster: Cluster, args: list[str], timeout: float) -> None:
     ray = Path(sys.executable).with_name("ray")
-    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
+    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", TOKEN_ENV: cluster.token_path}
+    enter = cluster.enter
     res = subprocess.run([*enter, str(ray), "start", *args], capture_output=True, text=True, env=env,
                          timeout=timeout)  # fmt: skip
     if res.returncode:
@@ -162,12 +186,13 @@ def start_local_cluster(nodes: int = 2, cpus_per_node: int = 1, *, isolate: bool
     port, client_port, *ports = free_ports(2 + k * nodes)
     cluster = Cluster(f"127.0.0.1:{port}", temp_dir, nodes, enter, holder)
     try:
+        _write_token(cluster)
         head = ["--head", f"--port={port}", f"--temp-dir={temp_dir}", "--include-dashboard=false",
                 f"--ray-client-server-port={client_port}"]  # fmt: skip
-        _ray_start(enter, head + _node_args(ports[:k], cpus_per_node), timeout)
+        _ray_start(cluster, head + _node_args(ports[:k], cpus_per_node), timeout)
         for i in range(1, nodes):
             node = _node_args(ports[i * k : (i + 1) * k], cpus_per_node)
-            _ray_start(enter, [f"--address={cluster.address}", *node], timeout)
+            _ray_start(cluster, [f"--address={cluster.address}", *node], timeout)
     except BaseException:
         stop_cluster(cluster)
         raise

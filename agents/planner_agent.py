@@ -101,6 +101,10 @@ decays after ``decay_time`` seconds. Then:
   itself does not hold the robot short of a goal region it can reach (the collision monitor still
   keeps its distance).
 
+*Predictive evasion* (``evasion=True``, off by default; :mod:`astarlab.agents.evasion`) dodges
+tracked people whose constant-velocity prediction the command would meet within ``evasion_horizon``;
+it acts on the mode's command, before the collision monitor.
+
 **Control cycle.** Each step the agent updates the costmap and decides its mode
 (``PlannerAgent._decide``): ``no_path`` (waiting for a first plan: hold), ``follow`` (path clear
 ahead, or clear within ``block_stop_dist`` after a replan around a blockage), ``pass`` (blocked, the
@@ -129,6 +133,9 @@ from .collision_monitor import RULES as MONITOR_RULES
 from .collision_monitor import CollisionMonitor
 from .controller import RPP_RULES, RegulatedPurePursuit, RPPParams, point_at
 from .costmap import DynamicCostmap
+from .evasion import DEFAULTS as EVASION_DEFAULTS
+from .evasion import RULES as EVASION_RULES
+from .evasion import PredictiveEvasion
 from .params import Choice, Flag, Kind, Number, Seed
 from .route_planning import RoutePlanning
 from .stop_and_turn import StopAndTurn
@@ -195,6 +202,7 @@ class PlannerAgent(RoutePlanning, Agent):
         "goal_reach_margin": 0.05,
         # collision monitor (astarlab.agents.collision_monitor)
         **MONITOR_DEFAULTS,
+        **EVASION_DEFAULTS,
         "seed": None,
     }
 
@@ -203,6 +211,7 @@ class PlannerAgent(RoutePlanning, Agent):
         **{key: Number(minimum=0) for key in PARAMS},
         **{key: RPP_RULES[key] for key in _RPP_DEFAULTS},
         **MONITOR_RULES,
+        **EVASION_RULES,
         "method": Choice(METHODS, "methods"),
         "tracker": Choice(TRACKERS, "trackers"),
         "plan_kwargs": Kind((dict,), "a dict of astarlab.planners.plan options", optional=True),
@@ -286,6 +295,11 @@ class PlannerAgent(RoutePlanning, Agent):
                                         **{k: p[k] for k in MONITOR_DEFAULTS})
         g = self._costmap.grid
         self.monitor.keep_clearance(self._clearance, g.origin, g.resolution, self._rpp_params.arc_clearance)
+        self.evasion = None
+        if p["evasion"]:
+            self.evasion = PredictiveEvasion({k: p[k] for k in EVASION_DEFAULTS}, self.robot_radius,
+                                             p["person_radius"], self.dt, self.v_max, self.w_max, 0.02,
+                                             self._a_max, self._alpha_max)
         self.failed_replans = 0
         self.waiting = False
         self._last_replan_t = -math.inf
@@ -365,6 +379,11 @@ class PlannerAgent(RoutePlanning, Agent):
         cm.update(pose, ranges, self.lidar_angles, self.lidar_range, t, self.lidar_min_range)
         mode = self._decide(pose, t)
         v, w = self._COMMANDS[mode](self, pose, vel, t)
+        if self.evasion is not None:  # dodge people walking at the robot (agents/evasion.py)
+            self.evasion.observe(cm.last_centres, t)
+            g, ctrl = cm.grid, self.controller
+            carrot = _point(ctrl, ctrl.s + 1.0) if self.path is not None else self._goal
+            v, w = self.evasion.filter(pose, vel, v, w, t, carrot, self._clearance, g.origin, g.resolution)
         v_arc, w_arc = v, w
         v, w = self.monitor.filter(pose, ranges, cm.last_points, v, w)
         v, w = self._keep_curvature(v, w, v_arc, w_arc, vel)

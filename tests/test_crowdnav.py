@@ -315,12 +315,13 @@ def test_the_shipped_crowdnav_and_crowd_suites(monkeypatch):
 
     runs = _shipped_runs(monkeypatch)
     assert validate_suite_file(shipped_file("crowdnav")) == [] == validate_suite_file(shipped_file("crowd"))
-    fast, slow = runs["crowdnav"]
-    for r, v in ((fast, 1.0), (slow, 0.5)):
+    fast, slow, fast_ev, slow_ev = runs["crowdnav"]
+    for r, v, evasion in ((fast, 1.0, False), (slow, 0.5, False), (fast_ev, 1.0, True), (slow_ev, 0.5, True)):
         assert (r["scenario"], r["episodes"], r["humans"], r["seed"]) == ("circle_crossing", 500, 5, 0)
         assert r["config"] == {"v_max": v, "robot_radius": 0.3, "goal_tolerance": 0.3}
         (agent,) = r["agents"]
         assert agent["name"] == "improved_astar" and agent["params"].get("desired_linear_vel", 0.5) == v
+        assert agent["params"].get("evasion", False) is evasion
     lab, circle = runs["crowd"]
     assert (lab["scenario"], lab["humans"], lab["episodes"], lab.get("config")) == ("lab", 10, 100, None)
     assert (circle["scenario"], circle["episodes"]) == ("circle_crossing", 100)
@@ -343,7 +344,7 @@ def test_suite_crowdnav_runs_from_the_command_line(monkeypatch, tmp_path, capsys
     assert ev.main(argv) == 0
     printed = capsys.readouterr().out
     assert "| v1.0 | apf |" in printed and "| v0.5 | apf |" in printed
-    for run in ("v1.0", "v0.5"):
+    for run in ("v1.0", "v0.5", "v1.0-evasion", "v0.5-evasion"):
         md = (out / run / "summary.md").read_text()
         assert "## Social metrics" in md and "## CrowdNav" in md
         import json
@@ -356,6 +357,6 @@ def test_suite_crowdnav_runs_from_the_command_line(monkeypatch, tmp_path, capsys
         steps = sum(r["steps"] for r in rows)
         assert cn["discomfort"] == pytest.approx(sum(r["discomfort_steps"] for r in rows) / steps)
     top = (out / "summary.md").read_text()
-    assert top.count("### CrowdNav") == 2 and "## v1.0" in top and "## v0.5" in top
+    assert top.count("### CrowdNav") == 4 and "## v1.0" in top and "## v0.5-evasion" in top
     assert ev.main(["--suite", "crowdnav", "--scenario", "lab", "--out", str(tmp_path / "x")]) == 2
     assert "fixes its scenarios" in capsys.readouterr().err

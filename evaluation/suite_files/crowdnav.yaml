@@ -7,11 +7,13 @@
 # The planner's cruise speed (desired_linear_vel, by default the env's v_max) is set explicitly to each
 # run's speed; person_radius (the size the planner assumes for an unexplained lidar cluster) is
 # CrowdNav's 0.3 m in both. --agents replaces these agent entries.
+# The runs named *-evasion turn on the planner agents' predictive evasion (agents/evasion.py: dodge
+# the tracked people's constant-velocity predictions), which is off by default.
 # Each run's summary.md has a "CrowdNav" section: success, collision and timeout rates, the mean
 # navigation time over successes and the discomfort frequency (too-close steps / steps, 0.2 m).
 version: 1
 name: crowdnav
-description: CrowdNav's protocol, 500 circle-crossing episodes, the robot at 1 m/s and at 0.5 m/s
+description: CrowdNav's protocol, 500 circle-crossing episodes, the robot at 1 m/s and at 0.5 m/s, predictive evasion off and on
 scenario: circle_crossing
 people: 5
 episodes: 500
@@ -25,4 +27,13 @@ runs:
   - name: v0.5
     agents:
       - {name: improved_astar, label: improved_astar, params: {person_radius: 0.3}}
+    config: {v_max: 0.5, robot_radius: 0.3, goal_tolerance: 0.3}
+  - name: v1.0-evasion
+    agents:
+      - {name: improved_astar, label: improved_astar+evasion,
+         params: {desired_linear_vel: 1.0, person_radius: 0.3, evasion: true}}
+    config: {v_max: 1.0, robot_radius: 0.3, goal_tolerance: 0.3}
+  - name: v0.5-evasion
+    agents:
+      - {name: improved_astar, label: improved_astar+evasion, params: {person_radius: 0.3, evasion: true}}
     config: {v_max: 0.5, robot_radius: 0.3, goal_tolerance: 0.3}

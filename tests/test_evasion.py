@@ -1,0 +1,148 @@
+"""Predictive evasion of the planner agents (agents/evasion.py, ``evasion=True``).
+
+The roll-out is checked against a fine Euler integration, the filter against brute-force
+clearances of synthetic people, and the agent by CrowdNav episodes (people who ignore the robot)
+with the filter on and off on the same seeds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from astarlab.agents.evasion import DEFAULTS, PredictiveEvasion, rollout
+from astarlab.agents.registry import make_agent
+from astarlab.evaluation.episodes import episode_seed, run_episode
+
+
+def _euler(pose, v, w, dt, steps, vel, a_max, alpha_max, sub=2000):
+    """Reference: the same velocity ramp, integrated with ``sub`` Euler sub-steps per step."""
+    x, y, th = map(float, pose)
+    cv, cw = vel
+    out = []
+    h = dt / sub
+    for _ in range(steps):
+        cv += float(np.clip(v - cv, -a_max * dt, a_max * dt))
+        cw += float(np.clip(w - cw, -alpha_max * dt, alpha_max * dt))
+        for _ in range(sub):
+            x += cv * math.cos(th + 0.5 * cw * h) * h
+            y += cv * math.sin(th + 0.5 * cw * h) * h
+            th += cw * h
+        out.append((x, y))
+    return np.array(out)
+
+
+def test_rollout_matches_a_fine_integration():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        pose = rng.uniform(-2, 2, 3)
+        v, w = rng.uniform(0, 1), rng.uniform(-1, 1) * (rng.random() < 0.8)
+        vel = (rng.uniform(0, 1), rng.uniform(-1, 1))
+        got = rollout(pose, [v], [w], 0.1, 15, vel, 1.0, 3.0)[0]
+        ref = _euler(pose, v, w, 0.1, 15, vel, 1.0, 3.0)
+        assert np.abs(got - ref).max() < 1e-6
+    # without limits (or without a velocity) the command holds from the first step
+    got = rollout((0.0, 0.0, 0.0), [1.0], [0.0], 0.1, 10)[0]
+    assert np.allclose(got[:, 0], 0.1 * np.arange(1, 11)) and np.allclose(got[:, 1], 0.0)
+
+
+def _filter(**over):
+    p = {**DEFAULTS, "evasion": True, **over}
+    return PredictiveEvasion(p, robot_radius=0.3, person_radius=0.3, dt=0.1, v_max=1.0, w_max=1.0,
+                             wall_margin=0.02, a_max=1.0, alpha_max=3.0)  # fmt: skip
+
+
+def _track(ev, pos, vel, t0=0.0):
+    """Feed three scans of people at ``pos`` walking at ``vel`` (confirmed tracks)."""
+    pos, vel = np.asarray(pos, float).reshape(-1, 2), np.asarray(vel, float).reshape(-1, 2)
+    for k in range(3):
+        ev.observe(pos + vel * (0.1 * k), t0 + 0.1 * k)
+    return t0 + 0.2
+
+
+OPEN = np.full((200, 200), 10.0)  # a clearance field with no wall near: origin (-5, -5), 0.05 m cells
+
+
+def _min_clearance(pose, vel, cmd, ppl, pvel, t_ahead, steps=20):
+    """Brute force: the smallest robot-person distance minus both radii over the horizon."""
+    xy = _euler(pose, cmd[0], cmd[1], 0.1, steps, vel, 1.0, 3.0, sub=50)
+    k = 0.1 * np.arange(1, steps + 1)
+    best = math.inf
+    for p, u in zip(ppl, pvel):
+        q = np.asarray(p) + np.asarray(u) * (t_ahead + k[:, None])
+        best = min(best, float(np.hypot(*(xy - q).T).min()) - 0.6)
+    return best
+
+
+@pytest.mark.parametrize(("person", "pvel"), [
+    ((2.5, 0.0), (-1.0, 0.0)),  # head-on, too close for a dodge that keeps the margin: the best escape
+    ((2.9, 0.0), (-1.0, 0.0)),  # head-on, a little earlier
+    ((0.3, 2.2), (0.0, -1.0)),  # crossing the robot's place from the left
+    ((-1.5, -1.5), (0.7, 0.7)),  # from behind, diagonally
+])  # fmt: skip
+def test_a_person_walking_at_a_stopped_robot_is_dodged(person, pvel):
+    ev = _filter()
+    pose, vel = np.array([0.0, 0.0, 0.0]), (0.0, 0.0)
+    t = _track(ev, [person], [pvel])
+    staying = _min_clearance(pose, vel, (0.0, 0.0), [person], [pvel], 0.2)
+    margin = DEFAULTS["evasion_margin"]
+    assert staying < margin, staying  # each case needs a dodge (the tracks end at t = 0.2)
+    v, w = ev.filter(pose, vel, 0.0, 0.0, t, (5.0, 0.0), OPEN, (-5.0, -5.0), 0.05)
+    assert (v, w) != (0.0, 0.0) and ev.dodges == 1
+    brute = [_min_clearance(pose, vel, tuple(c), [person], [pvel], 0.2) for c in ev._cand]
+    got = _min_clearance(pose, vel, (v, w), [person], [pvel], 0.2)
+    if max(brute) >= margin + 0.01:
+        assert got >= margin - 0.01  # a safe dodge exists: the chosen one is safe
+    else:
+        assert got >= max(brute) - 0.01 and got > staying  # none is: the best escape
+
+
+def test_commands_that_keep_clear_pass_unchanged():
+    ev = _filter()
+    pose, vel = np.array([0.0, 0.0, 0.0]), (0.5, 0.0)
+    assert ev.filter(pose, vel, 0.5, 0.1, 0.0, (5.0, 0.0), OPEN, (-5.0, -5.0), 0.05) == (0.5, 0.1)  # nobody
+    t = _track(ev, [[-2.0, 1.0]], [[-1.0, 0.0]])  # walking away behind
+    assert ev.filter(pose, vel, 0.5, 0.1, t, (5.0, 0.0), OPEN, (-5.0, -5.0), 0.05) == (0.5, 0.1)
+    assert ev.dodges == 0
+
+
+def test_a_dodge_keeps_off_the_walls():
+    ev = _filter()
+    pose, vel = np.array([0.0, 0.0, 0.0]), (0.0, 0.0)
+    t = _track(ev, [[2.5, 0.0]], [[-1.0, 0.0]])
+    field = OPEN.copy()
+    field[:100, :] = 0.0  # a wall everywhere below y = 0 (rows of y < 0)
+    v, w = ev.filter(pose, vel, 0.0, 0.0, t, (5.0, 0.0), field, (-5.0, -5.0), 0.05)
+    xy = rollout(pose, [v], [w], 0.1, 20, vel, 1.0, 3.0)[0]
+    assert (xy[:, 1] >= -1e-9).all() and w >= 0  # it turned left, away from the wall
+
+
+@pytest.mark.parametrize(("key", "value", "what"), [
+    ("evasion_samples_v", 1, "evasion_samples_v"),
+    ("evasion_horizon", 0, "evasion_horizon"),
+    ("evasion", "yes", "evasion"),
+])  # fmt: skip
+def test_bad_evasion_parameters_are_named(key, value, what):
+    from astarlab.envs import AStarLabEnv
+
+    env = AStarLabEnv()
+    try:
+        with pytest.raises((ValueError, TypeError), match=what):
+            make_agent("improved_astar", env, **{key: value})
+    finally:
+        env.close()
+
+
+def test_evasion_cuts_collisions_with_people_who_ignore_the_robot():
+    """CrowdNav's circle crossing at 1 m/s (people driven by ORCA, the robot invisible to them): the
+    same 30 episodes with and without the filter (a development seed, not the crowdnav suite's)."""
+    cfg = {"v_max": 1.0, "robot_radius": 0.3, "goal_tolerance": 0.3}
+    base = "improved_astar:desired_linear_vel=1.0,person_radius=0.3"
+    out = {}
+    for label, spec in (("off", base), ("on", base + ",evasion=true")):
+        rows = [run_episode(spec, "circle_crossing", seed=episode_seed(123, i), humans=5, config=cfg)
+                for i in range(30)]  # fmt: skip
+        out[label] = sum(r["outcome"] == "collision_human" for r in rows)
+    assert out["on"] <= out["off"] - 10, out

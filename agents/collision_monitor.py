@@ -15,7 +15,7 @@ ranges (robot frame) and the unexplained hits of the costmap (world frame):
 * *back off* -- if a person is within ``backoff_trigger_dist`` in the front half, nothing is within
   ``backoff_clear_dist`` behind (in a corridor ``lateral_margin`` wider than the robot) and backing
   off keeps the static clearance (see :meth:`CollisionMonitor.keep_clearance`), the robot backs off
-  at ``backoff_speed``;
+  at ``backoff_speed`` (a command that already reverses at least that fast is kept as it is);
 * *hard stop* -- if driving ``hard_stop_dist`` on would touch any hit (mapped or not), forward
   motion stops.
 """
@@ -101,7 +101,8 @@ class CollisionMonitor:
                 if (np.hypot(xr - self.stop_dist, yr) < rr + self.collision_margin).any():
                     v = 0.0
             near = front & (gap < self.backoff_trigger_dist)
-            if (near.any() and self.backoff_speed > 0 and self.rear_clear(ranges)
+            # (a command already backing away at least as fast, e.g. an evasion dodge, is kept)
+            if (near.any() and self.backoff_speed > 0 and v > -self.backoff_speed and self.rear_clear(ranges)
                     and self.backoff_keeps_clearance(pose)):
                 v, w = -self.backoff_speed, 0.0
         # Anything (mapped or not) that moving hard_stop_dist forward would touch: no forward motion.

@@ -13,12 +13,20 @@ with constant-velocity predictions of the people as in CrowdNav's baselines):
 * **Check.** The tracker's command ``(v, w)`` is rolled out as an arc for ``evasion_horizon``
   seconds (steps of the env's ``dt``); it is kept when, at every step, the robot stays at least
   ``evasion_margin`` farther than ``robot_radius + person_radius`` from every predicted person.
-* **Dodge.** Otherwise a window of commands (``evasion_samples_v`` speeds from 0 to ``v_max`` times
-  ``evasion_samples_w`` turn rates from ``-w_max`` to ``w_max``) is rolled out the same way, each
+* **Dodge.** Otherwise a window of commands (``evasion_samples_v`` speeds from
+  ``-evasion_reverse_speed`` -- by default ``-v_max``: the robot may back away, its lidar sees all
+  round -- to ``v_max``, times ``evasion_samples_w`` turn rates from ``-w_max`` to ``w_max``) is
+  rolled out the same way, each
   also kept ``robot_radius + wall_margin`` off the static map (the agent's clearance field, read
   at the nearest cell centre). Among the safe ones the command whose end point lies nearest the
   tracker's carrot is chosen; when none is safe, the one with the largest smallest clearance (the
-  earliest step weighing most: ties are broken by the mean clearance) -- the best escape.
+  earliest step weighing most: ties are broken by the mean clearance) -- the best escape. The dodge
+  of the last step is kept while it is safe and ends within ``evasion_hysteresis`` metres as near
+  the carrot as the best one (no dithering between two equal dodges).
+
+The defaults (2 s, 0.25 m, 9 x 11 commands, reversing allowed) were chosen on development seeds of
+CrowdNav's circle crossing (seeds 123 and 321, 100 episodes each; checked on 555), not on the crowdnav
+suite's seed.
 
 It runs before the collision monitor, which still has the last word.
 """
@@ -37,11 +45,12 @@ __all__ = ["DEFAULTS", "RULES", "PredictiveEvasion", "rollout"]
 DEFAULTS = {
     "evasion": False,
     "evasion_horizon": 2.0,
-    "evasion_margin": 0.15,
+    "evasion_margin": 0.25,
     "evasion_range": 5.0,
-    "evasion_samples_v": 5,
+    "evasion_samples_v": 9,
     "evasion_samples_w": 11,
     "evasion_hysteresis": 0.2,
+    "evasion_reverse_speed": None,
 }
 RULES = {
     "evasion": Flag(),
@@ -51,6 +60,7 @@ RULES = {
     "evasion_samples_v": Number(minimum=2, integer=True),
     "evasion_samples_w": Number(minimum=3, integer=True),
     "evasion_hysteresis": Number(minimum=0),
+    "evasion_reverse_speed": Number(minimum=0, optional=True),
 }
 
 
@@ -97,7 +107,9 @@ class PredictiveEvasion:
         self.limits = (float(a_max), float(alpha_max))
         self.steps = max(1, int(round(params["evasion_horizon"] / self.dt)))
         nv, nw = int(params["evasion_samples_v"]), int(params["evasion_samples_w"])
-        vv, ww = np.meshgrid(np.linspace(0.0, v_max, nv), np.linspace(-w_max, w_max, nw), indexing="ij")
+        back = params["evasion_reverse_speed"]
+        reverse = float(v_max) if back is None else min(float(back), float(v_max))
+        vv, ww = np.meshgrid(np.linspace(-reverse, v_max, nv), np.linspace(-w_max, w_max, nw), indexing="ij")
         self._cand = np.stack([vv.ravel(), ww.ravel()], axis=1)
         self.tracker = PeopleTracker()
         self.reset()

@@ -61,6 +61,10 @@ def test_back_off_needs_a_clear_rear_and_keeps_the_static_clearance():
     person = _ahead(0.22, 0.0)  # 2 cm from the robot's surface, in front
     assert _monitor().filter(POSE, FREE, person, 0.0, 0.3) == (-DEFAULTS["backoff_speed"], 0.0)
     assert _monitor(backoff_speed=0.0).filter(POSE, FREE, person, 0.0, 0.3) == (0.0, 0.3)
+    # a command already backing away faster (an evasion dodge) is not slowed to the back-off speed
+    assert _monitor().filter(POSE, FREE, person, -0.8, 0.5) == (-0.8, 0.5)
+    slow = -0.5 * DEFAULTS["backoff_speed"]
+    assert _monitor().filter(POSE, FREE, person, slow, 0.5) == (-DEFAULTS["backoff_speed"], 0.0)
     rear = FREE.copy()
     rear[np.argmin(np.abs(np.abs(ANGLES) - math.pi))] = 0.3  # 10 cm behind the robot's surface
     assert not _monitor().rear_clear(rear)

@@ -108,15 +108,21 @@ def test_commands_that_keep_clear_pass_unchanged():
     assert ev.dodges == 0
 
 
-def test_a_dodge_keeps_off_the_walls():
+@pytest.mark.parametrize("wall_below", [True, False])
+def test_a_dodge_keeps_off_the_walls(wall_below):
     ev = _filter()
     pose, vel = np.array([0.0, 0.0, 0.0]), (0.0, 0.0)
     t = _track(ev, [[2.5, 0.0]], [[-1.0, 0.0]])
     field = OPEN.copy()
-    field[:100, :] = 0.0  # a wall everywhere below y = 0 (rows of y < 0)
+    if wall_below:
+        field[:100, :] = 0.0  # a wall everywhere below y = 0 (rows of y < 0)
+    else:
+        field[101:, :] = 0.0  # ... above the robot's row
     v, w = ev.filter(pose, vel, 0.0, 0.0, t, (5.0, 0.0), field, (-5.0, -5.0), 0.05)
+    assert (v, w) != (0.0, 0.0)
     xy = rollout(pose, [v], [w], 0.1, 20, vel, 1.0, 3.0)[0]
-    assert (xy[:, 1] >= -1e-9).all() and w >= 0  # it turned left, away from the wall
+    side = xy[:, 1] if wall_below else -xy[:, 1]
+    assert (side >= -0.05).all() and side[-1] > 0.1  # it moved away from the wall side, never into it
 
 
 @pytest.mark.parametrize(("key", "value", "what"), [

@@ -28,7 +28,9 @@ The defaults (2 s, 0.25 m, 9 x 11 commands, reversing allowed) were chosen on de
 CrowdNav's circle crossing (seeds 123 and 321, 100 episodes each; checked on 555), not on the crowdnav
 suite's seed.
 
-It runs before the collision monitor, which still has the last word.
+The roll-outs and clearances of the whole window are one compiled loop (:func:`_window`; numba, cached),
+checked against :func:`rollout` and numpy clearances in the tests. It runs before the collision monitor,
+which still has the last word.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from .params import Flag, Number
 from .people_tracker import PeopleTracker
@@ -94,6 +97,52 @@ def rollout(pose, v, w, dt: float, steps: int, vel=(math.nan, math.nan), a_max: 
     return out
 
 
+@njit(cache=True)
+def _window(x0, y0, th0, v0, w0, cv, cw, dt, steps, a_max, alpha_max, ppos, pvel, reach, field, ox, oy, res,
+            wall_need, worst, mean, walls_ok, end):  # fmt: skip
+    """For each command ``(cv[n], cw[n])``: the :func:`rollout` from ``(x0, y0, th0)`` at velocity
+    ``(v0, w0)`` (NaN: the command at once), and along it the smallest and the mean person clearance
+    (distance to the nearest person ``p`` at ``ppos[p] + pvel[p] * t``, minus ``reach``), whether every
+    step's cell of ``field`` (origin ``ox, oy``, cell ``res``) is at least ``wall_need``, and the end
+    point -- into ``worst``, ``mean``, ``walls_ok`` and ``end``."""
+    h, wd = field.shape
+    dv = a_max * dt
+    dw = alpha_max * dt
+    for n in range(cv.shape[0]):
+        v = v0 if math.isfinite(v0) else cv[n]
+        w = w0 if math.isfinite(w0) else cw[n]
+        x, y, th = x0, y0, th0
+        lo = math.inf
+        total = 0.0
+        ok = True
+        for k in range(steps):
+            v += min(max(cv[n] - v, -dv), dv)
+            w += min(max(cw[n] - w, -dw), dw)
+            th1 = th + w * dt
+            if abs(w) < 1e-9:
+                x += v * dt * math.cos(th)
+                y += v * dt * math.sin(th)
+            else:
+                x += v / w * (math.sin(th1) - math.sin(th))
+                y -= v / w * (math.cos(th1) - math.cos(th))
+            th = th1
+            t = (k + 1) * dt
+            d = math.inf
+            for p in range(ppos.shape[0]):
+                d = min(d, math.hypot(x - ppos[p, 0] - pvel[p, 0] * t, y - ppos[p, 1] - pvel[p, 1] * t))
+            lo = min(lo, d - reach)
+            total += d - reach
+            col = min(max(int((x - ox) / res), 0), wd - 1)
+            row = min(max(int((y - oy) / res), 0), h - 1)
+            if field[row, col] < wall_need:
+                ok = False
+        worst[n] = lo
+        mean[n] = total / steps
+        walls_ok[n] = ok
+        end[n, 0] = x
+        end[n, 1] = y
+
+
 class PredictiveEvasion:
     """The filter of the module docstring, one per agent (``reset`` per episode)."""
 
@@ -130,12 +179,19 @@ class PredictiveEvasion:
         near = np.hypot(pos[:, 0] - pose[0], pos[:, 1] - pose[1]) <= self.p["evasion_range"]
         return pos[near], vel[near]
 
-    def _clearance(self, xy, pos, vel) -> np.ndarray:
-        """Person clearance ``(N, steps)``: distance to the nearest predicted person minus ``reach``."""
-        k = self.dt * np.arange(1, self.steps + 1)
-        ppl = pos[None, :, :] + vel[None, :, :] * k[:, None, None]  # (steps, P, 2)
-        d = np.hypot(xy[:, :, None, 0] - ppl[None, :, :, 0], xy[:, :, None, 1] - ppl[None, :, :, 1])
-        return d.min(axis=2) - self.reach
+    def _score(self, pose, vel, cand, pos, ppl_v, clearance, origin, res: float):
+        """``(worst, mean, walls_ok, end)`` of the commands ``cand`` (:func:`_window`)."""
+        n = len(cand)
+        worst, mean, end = np.empty(n), np.empty(n), np.empty((n, 2))
+        walls_ok = np.empty(n, dtype=np.bool_)
+        v0, w0 = (float(vel[0]), float(vel[1])) if vel is not None else (math.nan, math.nan)
+        _window(float(pose[0]), float(pose[1]), float(pose[2]), v0, w0,
+                np.ascontiguousarray(cand[:, 0]), np.ascontiguousarray(cand[:, 1]), self.dt, self.steps,
+                self.limits[0], self.limits[1], np.ascontiguousarray(pos, dtype=np.float64),
+                np.ascontiguousarray(ppl_v, dtype=np.float64), self.reach, clearance,
+                float(origin[0]), float(origin[1]), float(res), self.wall_need,
+                worst, mean, walls_ok, end)  # fmt: skip
+        return worst, mean, walls_ok, end
 
     def filter(self, pose, vel, v: float, w: float, t: float, carrot, clearance, origin, res: float):
         """The command to send: ``(v, w)`` itself when it keeps clear of the predicted people, else the
@@ -144,24 +200,18 @@ class PredictiveEvasion:
         if len(pos) == 0:
             return v, w
         margin = self.p["evasion_margin"]
-        own = self._clearance(rollout(pose, [v], [w], self.dt, self.steps, vel, *self.limits), pos, ppl_v)
-        if own.min() >= margin:
+        own, _, _, _ = self._score(pose, vel, np.array([[v, w]], dtype=np.float64), pos, ppl_v, clearance,
+                                   origin, res)  # fmt: skip
+        if own[0] >= margin:
             self._last = -1
             return v, w
         cand = self._cand
-        xy = rollout(pose, cand[:, 0], cand[:, 1], self.dt, self.steps, vel, *self.limits)
-        clr = self._clearance(xy, pos, ppl_v)
-        h, wd = clearance.shape
-        col = np.clip(((xy[..., 0] - origin[0]) / res).astype(np.int64), 0, wd - 1)
-        row = np.clip(((xy[..., 1] - origin[1]) / res).astype(np.int64), 0, h - 1)
-        walls_ok = (clearance[row, col] >= self.wall_need).all(axis=1)
+        worst, mean, walls_ok, end = self._score(pose, vel, cand, pos, ppl_v, clearance, origin, res)
         if not walls_ok.any():
             return v, w  # no dodge keeps off the walls: the collision monitor decides
-        worst = clr.min(axis=1)
         safe = walls_ok & (worst >= margin)
         self.dodges += 1
         if safe.any():
-            end = xy[:, -1, :]
             score = np.hypot(end[:, 0] - carrot[0], end[:, 1] - carrot[1])
             score = np.where(safe, score, np.inf)
             k = int(np.argmin(score))
@@ -169,7 +219,7 @@ class PredictiveEvasion:
             if 0 <= last and safe[last] and score[last] <= score[k] + self.p["evasion_hysteresis"]:
                 k = last  # keep the dodge of the last step while it stays nearly as good: no dithering
         else:
-            key = np.where(walls_ok, worst, -np.inf) + 1e-3 * clr.mean(axis=1)
+            key = np.where(walls_ok, worst, -np.inf) + 1e-3 * mean
             k = int(np.argmax(key))
         self._last = k
         return float(cand[k, 0]), float(cand[k, 1])

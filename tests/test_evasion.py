@@ -48,6 +48,29 @@ def test_rollout_matches_a_fine_integration():
     assert np.allclose(got[:, 0], 0.1 * np.arange(1, 11)) and np.allclose(got[:, 1], 0.0)
 
 
+def test_the_compiled_window_matches_the_numpy_rollout():
+    """``_window`` (numba) against :func:`rollout` with numpy clearances and wall lookups."""
+    rng = np.random.default_rng(5)
+    field = rng.uniform(0.0, 1.0, (120, 140))
+    origin, res = (-3.0, -2.5), 0.05
+    for _ in range(10):
+        ev = _filter()
+        pose = np.array([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-3, 3)])
+        vel = (rng.uniform(-1, 1), rng.uniform(-1, 1))
+        pos, pvel = rng.uniform(-3, 3, (4, 2)), rng.uniform(-1, 1, (4, 2))
+        worst, mean, ok, end = ev._score(pose, vel, ev._cand, pos, pvel, field, origin, res)
+        xy = rollout(pose, ev._cand[:, 0], ev._cand[:, 1], 0.1, ev.steps, vel, 1.0, 3.0)
+        k = 0.1 * np.arange(1, ev.steps + 1)
+        ppl = pos[None] + pvel[None] * k[:, None, None]
+        diff = xy[:, :, None, :] - ppl[None]
+        d = np.hypot(diff[..., 0], diff[..., 1]).min(axis=2)
+        assert np.allclose(worst, d.min(axis=1) - 0.6) and np.allclose(mean, d.mean(axis=1) - 0.6)
+        assert np.allclose(end, xy[:, -1])
+        col = np.clip(((xy[..., 0] - origin[0]) / res).astype(np.int64), 0, field.shape[1] - 1)
+        row = np.clip(((xy[..., 1] - origin[1]) / res).astype(np.int64), 0, field.shape[0] - 1)
+        assert (ok == (field[row, col] >= 0.32).all(axis=1)).all()
+
+
 def _filter(**over):
     p = {**DEFAULTS, "evasion": True, **over}
     return PredictiveEvasion(p, robot_radius=0.3, person_radius=0.3, dt=0.1, v_max=1.0, w_max=1.0,

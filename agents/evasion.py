@@ -162,6 +162,9 @@ class PredictiveEvasion:
         self._cand = np.stack([vv.ravel(), ww.ravel()], axis=1)
         self.tracker = PeopleTracker()
         self.reset()
+        # compile (or load from numba's cache) the window kernel now, not inside a timed episode
+        self._score(np.zeros(3), (0.0, 0.0), self._cand[:1], np.zeros((1, 2)), np.zeros((1, 2)),
+                    np.ones((1, 1)), (0.0, 0.0), 1.0)  # fmt: skip
 
     def reset(self) -> None:
         self.tracker.clear()

@@ -16,11 +16,11 @@ with constant-velocity predictions of the people as in CrowdNav's baselines):
 * **Dodge.** Otherwise a window of commands (``evasion_samples_v`` speeds from
   ``-evasion_reverse_speed`` -- by default ``-v_max``: the robot may back away, its lidar sees all
   round -- to ``v_max``, times ``evasion_samples_w`` turn rates from ``-w_max`` to ``w_max``) is
-  rolled out the same way, each
-  also kept ``robot_radius + wall_margin`` off the static map (the agent's clearance field, read
-  at the nearest cell centre). Among the safe ones the command whose end point lies nearest the
-  tracker's carrot is chosen; when none is safe, the one with the largest smallest clearance (the
-  earliest step weighing most: ties are broken by the mean clearance) -- the best escape. The dodge
+  rolled out the same way, each also kept ``robot_radius + wall_margin`` (the agent passes 0.02 m) off
+  the static map at every step (the agent's clearance field, read in the cell of the step's point).
+  Among the safe ones the command whose end point lies nearest the
+  tracker's carrot is chosen; when none is safe, the one whose smallest clearance is the largest
+  (near-ties broken by the mean clearance) -- the best escape. The dodge
   of the last step is kept while it is safe and ends within ``evasion_hysteresis`` metres as near
   the carrot as the best one (no dithering between two equal dodges).
 

@@ -29,8 +29,8 @@ CrowdNav's circle crossing (seeds 123 and 321, 100 episodes each; checked on 555
 suite's seed.
 
 The roll-outs and clearances of the whole window are one compiled loop (:func:`_window`; numba, cached),
-checked against :func:`rollout` and numpy clearances in the tests. It runs before the collision monitor,
-which still has the last word.
+checked in the tests against a numpy roll-out (itself checked against a fine integration). It runs
+before the collision monitor, which still has the last word.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from numba import njit
 from .params import Flag, Number
 from .people_tracker import PeopleTracker
 
-__all__ = ["DEFAULTS", "RULES", "PredictiveEvasion", "rollout"]
+__all__ = ["DEFAULTS", "RULES", "PredictiveEvasion"]
 
 DEFAULTS = {
     "evasion": False,
@@ -67,41 +67,13 @@ RULES = {
 }
 
 
-def rollout(pose, v, w, dt: float, steps: int, vel=(math.nan, math.nan), a_max: float = math.inf,
-            alpha_max: float = math.inf) -> np.ndarray:
-    """Unicycle positions ``(N, steps, 2)`` after ``1..steps`` steps of ``dt`` towards the constant
-    commands ``v``, ``w`` (arrays ``(N,)``) from ``pose`` ``(x, y, theta)``: from the velocity ``vel``
-    ``(v0, w0)`` the speed and turn rate move towards the command by at most ``a_max * dt`` and
-    ``alpha_max * dt`` per step (reached at once when ``vel`` is NaN or the limits infinite); each
-    step is the exact arc of its velocities."""
-    vc = np.asarray(v, dtype=np.float64)
-    wc = np.asarray(w, dtype=np.float64)
-    cv = np.full_like(vc, vel[0]) if math.isfinite(vel[0]) else vc.copy()
-    cw = np.full_like(wc, vel[1]) if math.isfinite(vel[1]) else wc.copy()
-    dv, dw = a_max * dt, alpha_max * dt
-    x = np.full_like(vc, float(pose[0]))
-    y = np.full_like(vc, float(pose[1]))
-    th = np.full_like(vc, float(pose[2]))
-    out = np.empty((len(vc), steps, 2))
-    for k in range(steps):
-        cv = cv + np.clip(vc - cv, -dv, dv)
-        cw = cw + np.clip(wc - cw, -dw, dw)
-        th1 = th + cw * dt
-        small = np.abs(cw) < 1e-9
-        ws = np.where(small, 1.0, cw)
-        x = x + np.where(small, cv * dt * np.cos(th), cv / ws * (np.sin(th1) - np.sin(th)))
-        y = y + np.where(small, cv * dt * np.sin(th), -cv / ws * (np.cos(th1) - np.cos(th)))
-        th = th1
-        out[:, k, 0] = x
-        out[:, k, 1] = y
-    return out
-
-
 @njit(cache=True)
 def _window(x0, y0, th0, v0, w0, cv, cw, dt, steps, a_max, alpha_max, ppos, pvel, reach, field, ox, oy, res,
             wall_need, worst, mean, walls_ok, end):  # fmt: skip
-    """For each command ``(cv[n], cw[n])``: the :func:`rollout` from ``(x0, y0, th0)`` at velocity
-    ``(v0, w0)`` (NaN: the command at once), and along it the smallest and the mean person clearance
+    """For each command ``(cv[n], cw[n])``: the unicycle roll-out of ``steps`` steps of ``dt`` from
+    ``(x0, y0, th0)`` at velocity ``(v0, w0)`` (NaN: the command at once), the speed and turn rate moving
+    towards the command by at most ``a_max * dt`` and ``alpha_max * dt`` per step, each step the exact
+    arc of its velocities; and along it the smallest and the mean person clearance
     (distance to the nearest person ``p`` at ``ppos[p] + pvel[p] * t``, minus ``reach``), whether every
     step's cell of ``field`` (origin ``ox, oy``, cell ``res``) is at least ``wall_need``, and the end
     point -- into ``worst``, ``mean``, ``walls_ok`` and ``end``."""
@@ -187,8 +159,7 @@ class PredictiveEvasion:
         n = len(cand)
         worst, mean, end = np.empty(n), np.empty(n), np.empty((n, 2))
         walls_ok = np.empty(n, dtype=np.bool_)
-        v0, w0 = (float(vel[0]), float(vel[1])) if vel is not None else (math.nan, math.nan)
-        _window(float(pose[0]), float(pose[1]), float(pose[2]), v0, w0,
+        _window(float(pose[0]), float(pose[1]), float(pose[2]), float(vel[0]), float(vel[1]),
                 np.ascontiguousarray(cand[:, 0]), np.ascontiguousarray(cand[:, 1]), self.dt, self.steps,
                 self.limits[0], self.limits[1], np.ascontiguousarray(pos, dtype=np.float64),
                 np.ascontiguousarray(ppl_v, dtype=np.float64), self.reach, clearance,

@@ -12,9 +12,39 @@ import math
 import numpy as np
 import pytest
 
-from astarlab.agents.evasion import DEFAULTS, PredictiveEvasion, rollout
+from astarlab.agents.evasion import DEFAULTS, PredictiveEvasion
 from astarlab.agents.registry import make_agent
 from astarlab.evaluation.episodes import episode_seed, run_episode
+
+
+def rollout(pose, v, w, dt: float, steps: int, vel=(math.nan, math.nan), a_max: float = math.inf,
+            alpha_max: float = math.inf) -> np.ndarray:
+    """Reference for the compiled window (numpy, vectorised over the commands): unicycle positions
+    ``(N, steps, 2)`` after ``1..steps`` steps of ``dt`` towards the constant commands ``v``, ``w``
+    (arrays ``(N,)``) from ``pose`` ``(x, y, theta)``: from the velocity ``vel`` ``(v0, w0)`` the speed
+    and turn rate move towards the command by at most ``a_max * dt`` and ``alpha_max * dt`` per step
+    (reached at once when ``vel`` is NaN or the limits infinite); each step the exact arc."""
+    vc = np.asarray(v, dtype=np.float64)
+    wc = np.asarray(w, dtype=np.float64)
+    cv = np.full_like(vc, vel[0]) if math.isfinite(vel[0]) else vc.copy()
+    cw = np.full_like(wc, vel[1]) if math.isfinite(vel[1]) else wc.copy()
+    dv, dw = a_max * dt, alpha_max * dt
+    x = np.full_like(vc, float(pose[0]))
+    y = np.full_like(vc, float(pose[1]))
+    th = np.full_like(vc, float(pose[2]))
+    out = np.empty((len(vc), steps, 2))
+    for k in range(steps):
+        cv = cv + np.clip(vc - cv, -dv, dv)
+        cw = cw + np.clip(wc - cw, -dw, dw)
+        th1 = th + cw * dt
+        small = np.abs(cw) < 1e-9
+        ws = np.where(small, 1.0, cw)
+        x = x + np.where(small, cv * dt * np.cos(th), cv / ws * (np.sin(th1) - np.sin(th)))
+        y = y + np.where(small, cv * dt * np.sin(th), -cv / ws * (np.cos(th1) - np.cos(th)))
+        th = th1
+        out[:, k, 0] = x
+        out[:, k, 1] = y
+    return out
 
 
 def _euler(pose, v, w, dt, steps, vel, a_max, alpha_max, sub=2000):
@@ -49,7 +79,7 @@ def test_rollout_matches_a_fine_integration():
 
 
 def test_the_compiled_window_matches_the_numpy_rollout():
-    """``_window`` (numba) against :func:`rollout` with numpy clearances and wall lookups."""
+    """``_window`` (numba) against :func:`rollout` (numpy) with numpy clearances and wall lookups."""
     rng = np.random.default_rng(5)
     field = rng.uniform(0.0, 1.0, (120, 140))
     origin, res = (-3.0, -2.5), 0.05

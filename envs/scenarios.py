@@ -37,8 +37,11 @@ People (:class:`HumanSpec`): routes are planned by
 :class:`~astarlab.envs.people.router.PeopleRouter` on a coarsened copy of the map inflated by
 ``human_radius``, keeping 0.3 m between a person and the walls where there is room (down
 the middle of doors and narrow corridors), so nobody is routed into or along a wall;
-random waypoints are drawn where that clearance exists. Spawn points do not overlap each
-other and lie at least ``human_min_start_distance`` from the robot's start; people who
+random waypoints are drawn where that clearance exists. People walk in the robot's part of
+the map: the largest part of their coarse grid inside the robot's free component (so a robot
+starting in a pocket too narrow for people still meets the crowd on its way out). Spawn
+points do not overlap each other and lie at least ``human_min_start_distance`` from the
+robot's start; people who
 stand still do so only where the robot can pass around them and away from the goal.
 Behaviours:
 
@@ -59,7 +62,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .maps import crossing_map, grid_cache, inflated, lab_map, open_map, random_map, ros_map
+from .maps import crossing_map, free_components, grid_cache, inflated, lab_map, open_map, random_map, ros_map
 from .people.spawn import BEHAVIOURS, HumanSpec, make_humans, polylines_cross
 
 #: The paper's Table 2 start -> goal pairs in the lab frame, metres. Each point is free
@@ -151,26 +154,6 @@ class Scenario:
 # lab_map, crossing_map and inflated live in astarlab.envs.maps; re-exported here.
 
 
-def _components(grid, radius: float):
-    """4-connected labels of the free cells of ``grid`` inflated by ``radius`` (cached).
-
-    4-connectivity equals 8-connectivity without corner cutting (the rule of
-    :func:`astarlab.planners.geodesic_distance`): a diagonal step through two free
-    orthogonal neighbours is two straight steps.
-    """
-    from scipy import ndimage
-
-    c = grid_cache(grid)
-    key = ("labels", round(float(radius), 9))
-    if key not in c:
-        g = inflated(grid, radius)
-        labels, n = ndimage.label(~g.occupied)
-        sizes = np.bincount(labels.ravel(), minlength=n + 1)
-        sizes[0] = 0
-        c[key] = (labels, sizes)
-    return c[key]
-
-
 # ------------------------------------------------------------------ utilities
 def _cfg(config: dict | None, name: str = "") -> dict:
     """The generator's config: :data:`SCENARIO_DEFAULTS`, the scenario's preset for the keys
@@ -236,7 +219,7 @@ def _sample_start_goal(grid, rng, cfg, name: str, start=None, goal=None):
     min_goal_distance). A given ``start`` or ``goal`` is kept and the other drawn in its
     component."""
     radius = float(cfg["robot_radius"]) + float(cfg["safety_margin"])
-    labels, sizes = _components(grid, radius)
+    labels, sizes = free_components(grid, radius)
     if sizes.max(initial=0) == 0:
         raise ValueError(
             f"scenario {name!r}: no free cell after inflating the map by {radius:.2f} m "
@@ -289,7 +272,7 @@ def _component_points(grid, radius: float, comp: int) -> np.ndarray:
     c = grid_cache(grid)
     key = ("points", round(float(radius), 9), comp)
     if key not in c:
-        labels, _ = _components(grid, radius)
+        labels, _ = free_components(grid, radius)
         c[key] = grid.cell_to_world(np.argwhere(labels == comp))
     return c[key]
 

@@ -80,6 +80,9 @@ def test_gymnasium_check_env(scenario):
 
     pytest.importorskip("matplotlib").use("Agg")  # the checker also makes render_mode="human"
     env = gym.make(ENV_ID, scenario=scenario)
+    # the checker's first reset() takes no seed: seed the env first, so the episodes it draws
+    # are the same on every run (an unseeded reset draws a fresh random floor each time)
+    env.reset(seed=0)
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         check_env(env.unwrapped)
@@ -91,6 +94,7 @@ def test_gymnasium_check_env(scenario):
 def test_sb3_check_env(scenario):
     sb3 = pytest.importorskip("stable_baselines3.common.env_checker")
     env = AStarLabEnv(scenario=scenario)
+    env.reset(seed=0)  # as above: the checker's resets then draw the same episodes every run
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         sb3.check_env(env, warn=True)

@@ -213,6 +213,31 @@ def test_people_counts_and_behaviours():
     assert _scen("lab", 0, num_humans=0).humans == []
 
 
+@pytest.mark.parametrize("seed", [972, 1974, 2294, 2662])
+def test_random_floor_start_in_a_pocket_people_cannot_enter_still_gets_its_crowd(seed):
+    """On these env seeds the robot starts in a pocket a 0.2 m robot reaches and a 0.25 m person
+    does not (clutter narrows its way out to under ~0.7 m): people used to be put in that pocket
+    only (0 or 1 of 5 placed, with the short-crowd warning). Now all five walk in the robot's
+    part of the map: each one's spawn point connects to the robot's start at the robot's radius."""
+    import warnings
+
+    from astarlab.envs import AStarLabEnv
+
+    env = AStarLabEnv(scenario="random")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the short-crowd warning would fail the test
+        _, info = env.reset(seed=seed)
+    sc = env.scenario
+    env.close()
+    assert info["num_humans"] == len(sc.humans) == 5
+    hm = spawn.human_map(sc.grid, 0.25)
+    pocket = hm.cell_labels[spawn.nearest_index(hm.points, sc.start[:2])]
+    for h in sc.humans:
+        assert math.isfinite(connected(sc.grid, sc.start[:2], h.route[0], 0.2)), (seed, h.route[0])
+        # the premise: people's grid does not join the spawn point to the start's pocket
+        assert hm.cell_labels[spawn.nearest_index(hm.points, h.route[0])] != pocket
+
+
 def test_static_people_leave_room_to_pass():
     sc = _scen("lab", 2, num_humans=6, human_behaviour="static")
     dist = sc.grid.distance_field()

@@ -15,6 +15,7 @@ env, the renderer and the scenario generators all load maps through this module.
 * :func:`grid_cache` -- a dict of derived data for one grid object (inflations, components,
   distance fields, ...), dropped when the grid is garbage-collected.
 * :func:`inflated` -- ``grid.inflate(radius)``, cached per grid object.
+* :func:`free_components` -- the connected parts of the free space after inflation, cached.
 
 Importing this module is cheap (numpy only); the planners load on first use.
 """
@@ -29,7 +30,17 @@ import numpy as np
 from .floor import random_map
 from .open_space import open_map
 
-__all__ = ["crossing_map", "freeze", "grid_cache", "inflated", "lab_map", "open_map", "random_map", "ros_map"]
+__all__ = [
+    "crossing_map",
+    "free_components",
+    "freeze",
+    "grid_cache",
+    "inflated",
+    "lab_map",
+    "open_map",
+    "random_map",
+    "ros_map",
+]
 
 _LAB_GRID = None
 _CROSSING_GRID = None
@@ -123,6 +134,27 @@ def inflated(grid, radius: float):
     key = ("inflate", round(float(radius), 9))
     if key not in c:
         c[key] = freeze(grid.inflate(radius))
+    return c[key]
+
+
+def free_components(grid, radius: float):
+    """``(labels, sizes)``: 4-connected labels (0 = occupied) of the free cells of ``grid``
+    inflated by ``radius``, and each label's cell count (``sizes[0] = 0``); cached.
+
+    4-connectivity equals 8-connectivity without corner cutting (the rule of
+    :func:`astarlab.planners.geodesic_distance`): a diagonal step through two free
+    orthogonal neighbours is two straight steps.
+    """
+    from scipy import ndimage
+
+    c = grid_cache(grid)
+    key = ("labels", round(float(radius), 9))
+    if key not in c:
+        g = inflated(grid, radius)
+        labels, n = ndimage.label(~g.occupied)
+        sizes = np.bincount(labels.ravel(), minlength=n + 1)
+        sizes[0] = 0
+        c[key] = (labels, sizes)
     return c[key]
 
 

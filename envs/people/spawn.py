@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..maps import grid_cache
+from ..maps import free_components, grid_cache
 from .crowd import BEHAVIOURS
 from .params import MAX_HUMAN_SPEED
 from .router import people_router
@@ -160,9 +160,7 @@ def make_humans(grid, rng, cfg, start, goal, n: int | None = None) -> list[Human
     hm = human_map(grid, hr)
     if hm.cells.shape[0] == 0:
         return []
-    # people walk in the robot's region: the component of the free coarse cell nearest the start
-    comp = int(hm.cell_labels[nearest_index(hm.points, start)])
-    region = np.flatnonzero(hm.cell_labels == comp)  # indices into hm.cells
+    region = _people_region(grid, hm, float(cfg["robot_radius"]), start)  # indices into hm.cells
     P = hm.points[region]
     roomy = region[hm.gap[region] >= hm.router.clearance - 1e-9]  # waypoints clear of walls
     if roomy.size == 0:
@@ -206,6 +204,31 @@ def make_humans(grid, rng, cfg, start, goal, n: int | None = None) -> list[Human
         avail &= far
         avail_static &= far
     return humans
+
+
+def _people_region(grid, hm, robot_radius: float, start) -> np.ndarray:
+    """Indices into ``hm.cells`` of where people walk: the robot's part of the map.
+
+    People walk in one connected part of their coarse grid (:class:`HumanMap`): of the parts
+    that overlap the robot's free component (the map inflated by ``robot_radius``, the part
+    holding the start), the one with the most cells in it -- so a robot starting in a pocket
+    people cannot enter (a gap the 0.2 m robot passes and a 0.25 m person does not) still
+    meets the crowd on its way out. Without such overlap (a start the robot's inflation
+    blocks): the part of the free coarse cell nearest the start.
+    """
+    labels, _ = free_components(grid, robot_radius)
+    cell = tuple(int(v) for v in grid.world_to_cell(np.asarray(start, dtype=float)[:2]))
+    robot_comp = int(labels[cell]) if grid.in_bounds(cell) else 0
+    if robot_comp > 0:
+        fine = grid.world_to_cell(hm.points)
+        fine = np.clip(fine, 0, np.array(labels.shape) - 1)
+        inside = labels[fine[:, 0], fine[:, 1]] == robot_comp
+        counts = np.bincount(hm.cell_labels[inside], minlength=int(hm.cell_labels.max()) + 1)
+        counts[0] = 0
+        if counts.max() > 0:
+            return np.flatnonzero(hm.cell_labels == int(np.argmax(counts)))
+    comp = int(hm.cell_labels[nearest_index(hm.points, start)])
+    return np.flatnonzero(hm.cell_labels == comp)
 
 
 def random_walker(hm, rng, region, roomy, cand, speed):

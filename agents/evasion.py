@@ -16,7 +16,7 @@ with constant-velocity predictions of the people as in CrowdNav's baselines):
 * **Dodge.** Otherwise a window of commands (``evasion_samples_v`` speeds from
   ``-evasion_reverse_speed`` -- by default ``-v_max``: the robot may back away, its lidar sees all
   round -- to ``v_max``, times ``evasion_samples_w`` turn rates from ``-w_max`` to ``w_max``) is
-  rolled out the same way, each also kept ``robot_radius + wall_margin`` (the agent passes 0.02 m) off
+  rolled out the same way, each also kept ``robot_radius + evasion_wall_margin`` (0.02 m) off
   the static map at every step (the agent's clearance field, read in the cell of the step's point).
   Among the safe ones the command whose end point lies nearest the
   tracker's carrot is chosen; when none is safe, the one whose smallest clearance is the largest
@@ -54,6 +54,7 @@ DEFAULTS = {
     "evasion_samples_w": 11,
     "evasion_hysteresis": 0.2,
     "evasion_reverse_speed": None,
+    "evasion_wall_margin": 0.02,
 }
 RULES = {
     "evasion": Flag(),
@@ -64,6 +65,7 @@ RULES = {
     "evasion_samples_w": Number(minimum=3, integer=True),
     "evasion_hysteresis": Number(minimum=0),
     "evasion_reverse_speed": Number(minimum=0, optional=True),
+    "evasion_wall_margin": Number(minimum=0),
 }
 
 
@@ -119,11 +121,11 @@ class PredictiveEvasion:
     """The filter of the module docstring, one per agent (``reset`` per episode)."""
 
     def __init__(self, params: dict, robot_radius: float, person_radius: float, dt: float,
-                 v_max: float, w_max: float, wall_margin: float, a_max: float = math.inf,
+                 v_max: float, w_max: float, a_max: float = math.inf,
                  alpha_max: float = math.inf):  # fmt: skip
         self.p = params
         self.reach = float(robot_radius) + float(person_radius)
-        self.wall_need = float(robot_radius) + float(wall_margin)
+        self.wall_need = float(robot_radius) + float(params["evasion_wall_margin"])
         self.dt = float(dt)
         self.limits = (float(a_max), float(alpha_max))
         self.steps = max(1, int(round(params["evasion_horizon"] / self.dt)))

@@ -298,7 +298,7 @@ class PlannerAgent(RoutePlanning, Agent):
         self.evasion = None
         if p["evasion"]:
             self.evasion = PredictiveEvasion({k: p[k] for k in EVASION_DEFAULTS}, self.robot_radius,
-                                             p["person_radius"], self.dt, self.v_max, self.w_max, 0.02,
+                                             p["person_radius"], self.dt, self.v_max, self.w_max,
                                              self._a_max, self._alpha_max)
         self.failed_replans = 0
         self.waiting = False

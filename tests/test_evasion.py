@@ -104,7 +104,7 @@ def test_the_compiled_window_matches_the_numpy_rollout():
 def _filter(**over):
     p = {**DEFAULTS, "evasion": True, **over}
     return PredictiveEvasion(p, robot_radius=0.3, person_radius=0.3, dt=0.1, v_max=1.0, w_max=1.0,
-                             wall_margin=0.02, a_max=1.0, alpha_max=3.0)  # fmt: skip
+                             a_max=1.0, alpha_max=3.0)  # fmt: skip
 
 
 def _track(ev, pos, vel, t0=0.0):

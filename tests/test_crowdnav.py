@@ -288,6 +288,7 @@ def test_gymnasium_check_env(name):
 
     pytest.importorskip("matplotlib").use("Agg")
     env = gym.make(astarlab.ENV_ID, scenario=name)
+    env.reset(seed=0)  # the checker's first reset() takes no seed: the same episodes on every run
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         check_env(env.unwrapped)

@@ -151,10 +151,13 @@ def test_gymnasium_and_sb3_env_checkers_pass():
     from gymnasium.utils.env_checker import check_env as gym_check
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
+    envs = [AStarLabEnv(num_humans=2, lidar_beams=36, observation="flat") for _ in range(2)]
+    for env in envs:
+        env.reset(seed=0)  # the checkers' first reset() takes no seed: the same episodes on every run
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # neither checker may even warn
-        gym_check(AStarLabEnv(num_humans=2, lidar_beams=36, observation="flat"), skip_render_check=True)
-        sb3_check(AStarLabEnv(num_humans=2, lidar_beams=36, observation="flat"), warn=True)
+        gym_check(envs[0], skip_render_check=True)
+        sb3_check(envs[1], warn=True)
     gym.make(astarlab.QUALIFIED_ENV_ID, num_humans=0, observation="flat").reset(seed=0)  # the passive checker
 
 

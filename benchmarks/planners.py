@@ -32,7 +32,9 @@ Last, Theta* against A* (both ``h = Euclid``) on the same problems, interleaved,
 grid's clearance map built once and cached; its build time is printed apart): 2000 x 2000 and
 4000 x 4000 random grids (random rectangles and random cells, ~20 % blocked, three long problems each)
 and ``--theta-per-map`` problems of every Moving AI map, with the ratio of the total times (goal <= 3)
-and the worst per-problem ratio. Only that part: ``--skip-movingai --skip-lab --skip-anyangle``.
+and the worst per-problem ratio, and beside them Theta* on the binary heap (``open_list="heap"``, basic
+Theta*'s expansion order) as the in-process peer of the default bucket open list. Only that part:
+``--skip-movingai --skip-lab --skip-anyangle``.
 
 Usage: ``python benchmarks/planners.py [--per-map 100] [--pf-per-map 3] [--maps den312d ...]``
 """
@@ -368,27 +370,33 @@ def random_cell_grid(n: int, seed: int = 0, fill: float = 0.20) -> OccupancyGrid
 
 
 def _theta_vs_astar(grid, probs, repeats):
-    """Best-of-``repeats`` times of A* (the paper's Euclidean h, the one Theta* uses) and Theta* on each
-    problem, interleaved; returns ``(A* times, Theta* times, Theta*/A* lengths)``."""
-    t_a, t_t, lr = [], [], []
+    """Best-of-``repeats`` times of A* (the paper's Euclidean h, the one Theta* uses), Theta* (its default
+    bucket open list) and Theta* on the heap (basic Theta*'s order) on each problem, interleaved; returns
+    ``(A* times, Theta* times, heap Theta* times, Theta*/A* lengths, Theta*/heap Theta* lengths)``."""
+    t_a, t_t, t_h, lr, lh = [], [], [], [], []
     for s, g in probs:
         dt_a, a = best_of(lambda s=s, g=g: astar(grid, s, g), repeats)
         dt_t, t = best_of(lambda s=s, g=g: theta_star(grid, s, g), repeats)
-        assert a.found == t.found
+        dt_h, hp = best_of(lambda s=s, g=g: theta_star(grid, s, g, open_list="heap"), repeats)
+        assert a.found == t.found == hp.found
         t_a.append(dt_a)
         t_t.append(dt_t)
+        t_h.append(dt_h)
         if a.found and a.length > 0:
             lr.append(t.length / a.length)
-    return t_a, t_t, lr
+            lh.append(t.length / hp.length)
+    return t_a, t_t, t_h, lr, lh
 
 
 def _theta_row(label, size, grid, probs, repeats, clear_ms=None) -> float:
-    t_a, t_t, lr = _theta_vs_astar(grid, probs, repeats)
+    t_a, t_t, t_h, lr, lh = _theta_vs_astar(grid, probs, repeats)
     ratio = sum(t_t) / sum(t_a)
     worst = max(b / a for a, b in zip(t_a, t_t))
     clr = f"{clear_ms:>7.1f}" if clear_ms is not None else f"{'-':>7}"
+    mean = statistics.mean if lr else (lambda _: math.nan)
     print(f"  {label:<22} {size:>9} {len(probs):>3} {sum(t_a) * 1e3:>10.1f} {sum(t_t) * 1e3:>10.1f} "
-          f"{ratio:>6.2f} {worst:>6.2f} {clr} {statistics.mean(lr) if lr else math.nan:>7.4f}", flush=True)
+          f"{ratio:>6.2f} {worst:>6.2f} {sum(t_h) / sum(t_a):>6.2f} {clr} {mean(lr):>7.4f} {mean(lh):>8.5f}",
+          flush=True)
     return ratio
 
 
@@ -397,7 +405,7 @@ def bench_theta(args) -> None:
     print(f"\nTheta* vs A* (h = Euclid for both), same problems, interleaved, best of {args.theta_repeats} "
           "(warm: compiled, the grid's clearance map cached); times in ms, summed over the problems")
     print(f"  {'grid':<22} {'size':>9} {'n':>3} {'A* ms':>10} {'theta* ms':>10} {'ratio':>6} {'worst':>6} "
-          f"{'clr ms':>7} {'len/A*':>7}")
+          f"{'heap':>6} {'clr ms':>7} {'len/A*':>7} {'len/heap':>8}")
     ratios = []
     for n in args.theta_sizes:
         for label, make in (("random rectangles 20%", random_rect_grid),
@@ -417,9 +425,10 @@ def bench_theta(args) -> None:
             probs = [((sy, sx), (gy, gx)) for sx, sy, gx, gy, _ in scen[::step][: args.theta_per_map]]
             theta_star(grid, probs[0][0], probs[0][0])
             ratios.append(_theta_row(name, f"{grid.width}x{grid.height}", grid, probs, args.theta_repeats))
-    print("  ratio = total Theta* time / total A* time; worst = the largest per-problem ratio; clr ms = one "
-          "build of the clearance map Theta*'s line of sight uses (once per grid, then cached);\n"
-          "  len/A* = mean Theta* length over A*'s")
+    print("  ratio = total Theta* time / total A* time; worst = the largest per-problem ratio; heap = the "
+          "same ratio for Theta* on the binary heap (open_list='heap',\n  basic Theta*'s order); clr ms = "
+          "one build of the clearance map Theta*'s line of sight uses (once per grid, then cached);\n"
+          "  len/A* = mean Theta* length over A*'s; len/heap = mean Theta* length over the heap Theta*'s")
     met = "met" if all(r <= 3.0 for r in ratios) else "NOT met"
     print(f"  goal Theta* within 3x of A*: {met} (largest ratio {max(ratios):.2f})")
 

@@ -20,33 +20,10 @@ from ._kernels_heap import (
     STATUS_FOUND,
     STATUS_HEAP_FULL,
     STATUS_NOT_FOUND,
+    bucket_push,
     heap_pop,
     heap_push,
 )
-
-# ------------------------------------------------------------ bucket queue
-# The A* open list for weight <= 1 (see astar_kernel). Entry e holds a node (bn[e]) and the next
-# entry of its bucket (bx[e]); freed entries go on a free list, so the pool never needs more entries
-# than are queued at once. A bucket is a LIFO stack; heads[s] is its top entry (-1: empty).
-BUCKET_QUANTUM = 16.0  # buckets per cell of f: entries whose f agree within 1/16 cell share a bucket
-N_BUCKETS = 64  # circular window of 4 cells of f; one expansion raises f by at most 2*sqrt(2) < 4
-
-
-@njit(inline="always")
-def _bucket_push(heads, bn, bx, free, top, b, node):
-    """Queue ``node`` in absolute bucket ``b``. Returns the new ``(free, top)`` of the entry pool."""
-    if free >= 0:
-        e = free
-        free = np.int64(bx[e])
-    else:
-        e = top
-        top += 1
-    bn[e] = node
-    s = b & (heads.shape[0] - 1)
-    bx[e] = heads[s]
-    heads[s] = e
-    return free, top
-
 
 
 # ---------------------------------------------------------------------- A*
@@ -135,7 +112,7 @@ def _relax_bucket(nb, nr, nc, ng, cur, kcur, kk, g, sp, opk, clk, gr, gc, hmode,
     b = np.int64(f * qs)
     if b < curb:  # only float noise: f never falls below the bucket being expanded
         b = curb
-    free, top = _bucket_push(heads, bn, bx, free, top, b, nb)
+    free, top = bucket_push(heads, bn, bx, free, top, b, nb)
     return size + 1, free, top
 
 
@@ -209,7 +186,7 @@ def _astar_search(bucketed, occ, H, W, start, goal, hmode, weight, corner_cut, g
             heads[i] = -1
         sr = start // W
         curb = np.int64(heuristic(sr, start - sr * W, gr, gc, hmode, weight) * qs)
-        free, top = _bucket_push(heads, hn, bx, free, top, curb, start)
+        free, top = bucket_push(heads, hn, bx, free, top, curb, start)
     else:
         hk[0] = 0
         hn[0] = start

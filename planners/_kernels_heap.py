@@ -20,8 +20,9 @@ Conventions shared by the kernels:
   parent node in the low 32 bits; stamp ``2*gen`` = open with a valid ``g``,
   ``2*gen + 1`` = closed, anything else = unseen in this search;
 * the open list has lazy deletion (duplicates are skipped when popped closed). A* with
-  weight <= 1 uses a bucket queue (see :func:`astar_kernel`); weighted A*, jump point
-  search, Theta* and Dijkstra use binary min-heaps. When an open list would overflow its
+  weight <= 1 and Theta* with weight <= 1 use a bucket queue (:func:`bucket_push`; see
+  ``astar_kernel`` and ``_theta_search``); weighted A*, weighted Theta*, jump point search and
+  Dijkstra use binary min-heaps. When an open list would overflow its
   preallocated capacity the kernel returns status ``-1`` and the caller retries with doubled
   buffers (rare);
 * the search kernels allocate nothing and are compiled without numba's runtime
@@ -59,6 +60,31 @@ LOS_CORNER_SAFE = 1
 STATUS_NOT_FOUND = 0
 STATUS_FOUND = 1
 STATUS_HEAP_FULL = -1
+
+
+# ------------------------------------------------------------ bucket queue
+# The open list of A* and Theta* for weight <= 1 (see _kernels_astar.astar_kernel). Entry e holds a
+# node (bn[e]) and the next entry of its bucket (bx[e]); freed entries go on a free list, so the pool
+# never needs more entries than are queued at once. A bucket is a LIFO stack; heads[s] is its top
+# entry (-1: empty).
+BUCKET_QUANTUM = 16.0  # buckets per cell of f: entries whose f agree within 1/16 cell share a bucket
+N_BUCKETS = 64  # circular window of 4 cells of f; one expansion (A*, Theta*) raises f by <= 2*sqrt(2) < 4
+
+
+@njit(inline="always")
+def bucket_push(heads, bn, bx, free, top, b, node):
+    """Queue ``node`` in absolute bucket ``b``. Returns the new ``(free, top)`` of the entry pool."""
+    if free >= 0:
+        e = free
+        free = np.int64(bx[e])
+    else:
+        e = top
+        top += 1
+    bn[e] = node
+    s = b & (heads.shape[0] - 1)
+    bx[e] = heads[s]
+    heads[s] = e
+    return free, top
 
 
 

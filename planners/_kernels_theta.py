@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from ._kernels_heap import (
+    BUCKET_QUANTUM,
     G_EPS,
     HIGH,
     LOS_BRESENHAM,
@@ -20,6 +21,7 @@ from ._kernels_heap import (
     STATUS_FOUND,
     STATUS_HEAP_FULL,
     STATUS_NOT_FOUND,
+    bucket_push,
 )
 from ._kernels_los import los_bresenham, los_corner_safe_bits, los_corner_safe_clear
 
@@ -92,17 +94,37 @@ def _sees(occ, clr, rb, cb, W, r0, c0, r1, c1, los_mode):
 
 
 @njit(inline="always")
-def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp, opk, clk, gr,
-                 gc, weight, hf, hn, size):
+def _queue(bucketed, hf, hn, bx, heads, g, size, free, top, f, gv, node, curb):
+    """Queue ``node`` with ``f`` (cost-to-come ``gv``) in the open list ``bucketed`` picks (a
+    compile-time constant): the bucket queue of :func:`._kernels_heap.bucket_push` (bucket
+    ``f * BUCKET_QUANTUM``, never below the bucket being expanded) or :func:`_push`'s heap. Returns
+    ``(size, free, top)``."""
+    if bucketed:
+        b = np.int64(f * BUCKET_QUANTUM)
+        if b < curb:  # any-angle f may fall a little below the expanded bucket: it goes next
+            b = curb
+        free, top = bucket_push(heads, hn, bx, free, top, b, node)
+        return size + 1, free, top
+    return _push(hf, hn, g, size, f, gv, node), free, top
+
+
+@njit(inline="always")
+def _relax_theta(bucketed, nb, nr, nc, cur, mc, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp, opk, gr,
+                 gc, weight, gbest, curb, hf, hn, bx, heads, size, free, top):
+    """Relax the edge ``cur -> nb`` (Theta*'s two paths: the grid edge, or straight from ``cur``'s
+    parent ``pp`` when it sees ``nb``). Returns ``(size, free, top)``. (At most 30 arguments: CPython
+    passes a call with more as ``*args``, which numba cannot inline.)"""
     st = sp[nb] & HIGH
-    if st == clk:
-        return size
-    ng1 = gcur + mc  # path 1: the grid edge cur -> nb
+    ng1 = g[cur] + mc  # path 1: the grid edge cur -> nb
+    if st == opk + (np.int64(1) << 32):  # closed: reopened (buckets) only if the grid edge improves it
+        if not bucketed or ng1 + G_EPS >= g[nb]:
+            return size, free, top
+        st = opk
     dr = nr - pr
     dc = nc - pc
     ng2 = g[pp] + math.sqrt(dr * dr + dc * dc)  # path 2 (any-angle): straight from the parent of cur
     if st == opk and ng1 + G_EPS >= g[nb] and ng2 + G_EPS >= g[nb]:
-        return size  # neither path improves nb, whatever the line of sight says: skip the check
+        return size, free, top  # neither path improves nb, whatever the line of sight says: skip the check
     if pp != cur and _sees(occ, clr, rb, cb, W, pr, pc, nr, nc, los_mode):
         ng = ng2
         par = pp
@@ -110,19 +132,22 @@ def _relax_theta(nb, nr, nc, cur, gcur, mc, pp, pr, pc, occ, clr, rb, cb, W, los
         ng = ng1
         par = cur
     if st == opk and ng + G_EPS >= g[nb]:
-        return size
-    g[nb] = ng
-    sp[nb] = opk | par
+        return size, free, top
     er = nr - gr
     ec = nc - gc
-    return _push(hf, hn, g, size, ng + weight * math.sqrt(er * er + ec * ec), ng, nb)
+    f = ng + weight * math.sqrt(er * er + ec * ec)
+    if f >= gbest - G_EPS:
+        return size, free, top  # cannot lead to a goal cost better than the one found
+    g[nb] = ng
+    sp[nb] = opk | par
+    return _queue(bucketed, hf, hn, bx, heads, g, size, free, top, f, ng, nb, curb)
 
 
 @njit(inline="always")
-def _expand_theta(occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf, hn,
-                  size):
-    """Relax the eight neighbours of the closed node ``cur`` (stamp and parent ``v``), no corner cutting."""
-    gcur = g[cur]
+def _expand_theta(bucketed, occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, gr, gc, weight, gbest, curb,
+                  hf, hn, bx, heads, size, free, top):
+    """Relax the eight neighbours of the closed node ``cur`` (stamp and parent ``v``), no corner cutting.
+    Returns ``(size, free, top)``."""
     r = cur // W
     c = cur - r * W
     pp = v & LOW
@@ -133,67 +158,142 @@ def _expand_theta(occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, clk, gr,
     rt = c + 1 < W and occ[cur + 1] == 0
     lt = c > 0 and occ[cur - 1] == 0
     if up:
-        size = _relax_theta(cur + W, r + 1, c, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, hf, hn, size)
+        size, free, top = _relax_theta(
+            bucketed, cur + W, r + 1, c, cur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp,
+            opk, gr, gc, weight, gbest, curb, hf, hn, bx, heads, size, free, top)
     if dn:
-        size = _relax_theta(cur - W, r - 1, c, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, hf, hn, size)
+        size, free, top = _relax_theta(
+            bucketed, cur - W, r - 1, c, cur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp,
+            opk, gr, gc, weight, gbest, curb, hf, hn, bx, heads, size, free, top)
     if rt:
-        size = _relax_theta(cur + 1, r, c + 1, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, hf, hn, size)
+        size, free, top = _relax_theta(
+            bucketed, cur + 1, r, c + 1, cur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp,
+            opk, gr, gc, weight, gbest, curb, hf, hn, bx, heads, size, free, top)
     if lt:
-        size = _relax_theta(cur - 1, r, c - 1, cur, gcur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g,
-                            sp, opk, clk, gr, gc, weight, hf, hn, size)
+        size, free, top = _relax_theta(
+            bucketed, cur - 1, r, c - 1, cur, 1.0, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp,
+            opk, gr, gc, weight, gbest, curb, hf, hn, bx, heads, size, free, top)
     if up and rt and occ[cur + W + 1] == 0:
-        size = _relax_theta(cur + W + 1, r + 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
-                            los_mode, g, sp, opk, clk, gr, gc, weight, hf, hn, size)
+        size, free, top = _relax_theta(
+            bucketed, cur + W + 1, r + 1, c + 1, cur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp,
+            opk, gr, gc, weight, gbest, curb, hf, hn, bx, heads, size, free, top)
     if up and lt and occ[cur + W - 1] == 0:
-        size = _relax_theta(cur + W - 1, r + 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
-                            los_mode, g, sp, opk, clk, gr, gc, weight, hf, hn, size)
+        size, free, top = _relax_theta(
+            bucketed, cur + W - 1, r + 1, c - 1, cur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp,
+            opk, gr, gc, weight, gbest, curb, hf, hn, bx, heads, size, free, top)
     if dn and rt and occ[cur - W + 1] == 0:
-        size = _relax_theta(cur - W + 1, r - 1, c + 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
-                            los_mode, g, sp, opk, clk, gr, gc, weight, hf, hn, size)
+        size, free, top = _relax_theta(
+            bucketed, cur - W + 1, r - 1, c + 1, cur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp,
+            opk, gr, gc, weight, gbest, curb, hf, hn, bx, heads, size, free, top)
     if dn and lt and occ[cur - W - 1] == 0:
-        size = _relax_theta(cur - W - 1, r - 1, c - 1, cur, gcur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W,
-                            los_mode, g, sp, opk, clk, gr, gc, weight, hf, hn, size)
-    return size
+        size, free, top = _relax_theta(
+            bucketed, cur - W - 1, r - 1, c - 1, cur, SQRT2, pp, pr, pc, occ, clr, rb, cb, W, los_mode, g, sp,
+            opk, gr, gc, weight, gbest, curb, hf, hn, bx, heads, size, free, top)
+    return size, free, top
 
 
-@njit(cache=True, _nrt=False)
-def theta_star_kernel(occ, clr, rb, cb, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hn):
-    """Theta* (Nash et al. 2007) on the 8-connected grid without corner cutting, with the
-    line of sight ``los_mode`` (corner-safe: ``clr`` the clearance map, ``rb``/``cb`` the bitsets).
-    Same return layout as :func:`astar_kernel` (full-precision ``f`` keys here: Theta* costs are sums
-    of arbitrary square roots; ties to the larger ``g``, see :func:`_push`); the waypoints are the
-    parent chain, read by :func:`extract_path`."""
+@njit(inline="always")
+def _theta_search(bucketed, occ, clr, rb, cb, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hn, bx,
+                  heads):
+    """Theta* (Nash et al. 2007) on the 8-connected grid without corner cutting, with the line of sight
+    ``los_mode`` (corner-safe: ``clr`` the clearance map, ``rb``/``cb`` the bitsets). Same return layout
+    as :func:`._kernels_astar.astar_kernel`; the waypoints are the parent chain, read by
+    :func:`._kernels_astar.extract_path`. Two open lists, as for A* (:func:`theta_star_kernel` and
+    :func:`theta_star_heap_kernel` compile this body with ``bucketed`` a constant):
+
+    * ``bucketed`` (weight <= 1): A*'s bucket queue (``f`` in buckets of ``1 / BUCKET_QUANTUM`` cells,
+      the lowest non-empty bucket expanded last in first out; a push and a pop O(1) instead of a heap's
+      O(log n)). One expansion raises ``f`` by at most ``2 * sqrt(2)`` (both of Theta*'s paths to a
+      neighbour cost at most the grid edge more than ``cur``'s ``g``), so the circular window holds
+      every entry; an any-angle ``f`` below the expanded bucket is queued in it. The goal stays
+      open when popped: the search goes on until the lowest bucket starts at or above the best goal
+      cost found, and nothing with ``f`` at or above that cost is queued or expanded. So, as with
+      the heap, every node with ``f`` below the returned cost has been expanded: the length never
+      exceeds the optimal 8-connected one (with the corner-safe check), although inside a bucket
+      the order (hence which of Theta*'s near-equal parents a node keeps) differs from the heap's.
+    * not ``bucketed`` (weight > 1, or asked for): :func:`_push`'s binary heap on full-precision ``f``
+      (ties to the larger ``g``); the first goal popped is returned.
+
+    Long on purpose: the loop keeps the open-list state (``size``, ``free``, ``top``) and the bucket
+    scan in registers; the expansion is inlined (:func:`_expand_theta`)."""
     opk = np.int64(2 * gen) << 32
     clk = np.int64(2 * gen + 1) << 32
-    cap = min(hf.shape[0], hn.shape[0])
+    cap = min(hn.shape[0], bx.shape[0]) if bucketed else min(hf.shape[0], hn.shape[0])
+    nbk = heads.shape[0]
+    bmask = np.int64(nbk - 1)
     gr = goal // W
     gc = goal - gr * W
     g[start] = 0.0
     sp[start] = opk | start
-    hf[0] = 0.0
-    hn[0] = start
+    free = np.int64(-1)
+    top = np.int64(0)
+    curb = np.int64(0)
+    gbest = np.inf  # best goal cost found (bucket queue)
+    gstop = np.inf  # ... times BUCKET_QUANTUM
+    if bucketed:
+        for i in range(nbk):
+            heads[i] = -1
+        sr = start // W
+        sc = start - sr * W
+        curb = np.int64(weight * math.sqrt((sr - gr) * (sr - gr) + (sc - gc) * (sc - gc)) * BUCKET_QUANTUM)
+        free, top = bucket_push(heads, hn, bx, free, top, curb, start)
+    else:
+        hf[0] = 0.0
+        hn[0] = start
     size = 1
     expansions = 0
-    status = STATUS_NOT_FOUND
     while size > 0:
-        cur = np.int64(hn[0])
-        size = _pop(hf, hn, g, size)
+        if bucketed:
+            e = heads[curb & bmask]
+            if e < 0:
+                curb += 1
+                continue
+            if curb >= gstop:
+                break  # every queued f is >= the best goal cost
+            heads[curb & bmask] = bx[e]
+            cur = np.int64(hn[e])
+            bx[e] = free
+            free = np.int64(e)
+            size -= 1
+        else:
+            cur = np.int64(hn[0])
+            size = _pop(hf, hn, g, size)
         v = sp[cur]
         if (v & HIGH) == clk:
-            continue
-        sp[cur] = (v & LOW) | clk
+            continue  # a stale duplicate (lazy deletion)
+        if bucketed:
+            r = cur // W
+            er = r - gr
+            ec = cur - r * W - gc
+            if g[cur] + weight * math.sqrt(er * er + ec * ec) >= gbest - G_EPS:
+                continue  # queued before a goal cost this good was found: cannot improve it
         expansions += 1
         if cur == goal:
-            status = STATUS_FOUND
-            break
+            gbest = g[cur]
+            if not bucketed:
+                break
+            gstop = gbest * BUCKET_QUANTUM  # the goal stays open: a better parent may still reach it
+            continue
+        sp[cur] = (v & LOW) | clk
         if size + 8 > cap:
-            status = STATUS_HEAP_FULL
-            break
-        size = _expand_theta(occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, clk, gr, gc, weight, hf,
-                             hn, size)
-    if status == STATUS_FOUND:
-        return status, g[goal], expansions
-    return status, np.inf, expansions
+            return STATUS_HEAP_FULL, np.inf, expansions
+        size, free, top = _expand_theta(bucketed, occ, clr, rb, cb, H, W, cur, v, los_mode, g, sp, opk, gr,
+                                        gc, weight, gbest, curb, hf, hn, bx, heads, size, free, top)
+    if gbest < np.inf:
+        return STATUS_FOUND, gbest, expansions
+    return STATUS_NOT_FOUND, np.inf, expansions
+
+
+@njit(cache=True, _nrt=False)
+def theta_star_kernel(occ, clr, rb, cb, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hn, bx, heads):
+    """Theta* with the bucket open list (weight <= 1): :func:`_theta_search`."""
+    return _theta_search(True, occ, clr, rb, cb, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hn, bx,
+                         heads)
+
+
+@njit(cache=True, _nrt=False)
+def theta_star_heap_kernel(occ, clr, rb, cb, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hn, bx,
+                           heads):
+    """Theta* on the binary heap (weight > 1): :func:`_theta_search`."""
+    return _theta_search(False, occ, clr, rb, cb, H, W, start, goal, weight, los_mode, g, sp, gen, hf, hn, bx,
+                         heads)

@@ -108,7 +108,7 @@ class _Workspace:
         self.hk = np.empty(cap, np.int64)
         self.hn = np.empty(cap, np.int32)
         self.bx = np.empty(cap, np.int32)  # A* bucket queue: entry links (entry nodes in hn)
-        self.heads = np.empty(KS.N_BUCKETS, np.int32)  # ... and bucket tops
+        self.heads = np.empty(KH.N_BUCKETS, np.int32)  # ... and bucket tops
         self.hf = np.empty(0, np.float64)  # Theta* heap keys (its nodes in hn), sized like hn on use
         self.gen = 0
         self.dirs = np.empty((8, 2), np.int64)  # jump point search scratch
@@ -311,7 +311,7 @@ def _run_astar(grid, ws, s_node, g_node, hmode, w, corner_cutting, jump_points):
             kernel = KS.astar_kernel if w <= 1.0 else KS.wastar_kernel
             status, length, exp = kernel(
                 occ, h, wd, s_node, g_node, hmode, w, bool(corner_cutting), ws.g, ws.sp, ws.kk, ws.next_gen(),
-                ws.hk, ws.hn, ws.bx, ws.heads, KS.BUCKET_QUANTUM, fscale, tb, tscale)
+                ws.hk, ws.hn, ws.bx, ws.heads, KH.BUCKET_QUANTUM, fscale, tb, tscale)
         if status != KH.STATUS_HEAP_FULL:
             return status, length, exp
         ws.grow_heap()
@@ -400,8 +400,19 @@ def loop_optimize(grid: OccupancyGrid, cells, *, max_iterations: int = 10,
 
 
 # ------------------------------------------------------------------ Theta*
+def _theta_open_list(open_list, weight: float) -> str:
+    """Theta*'s open list: ``"buckets"`` (the default for ``weight <= 1``) or ``"heap"``."""
+    if open_list is None:
+        return "buckets" if weight <= 1.0 else "heap"
+    if open_list not in ("buckets", "heap"):
+        raise ValueError(f"open_list must be 'buckets', 'heap' or None, got {open_list!r}")
+    if open_list == "buckets" and weight > 1.0:
+        raise ValueError(f"open_list='buckets' needs weight <= 1 (a consistent heuristic), got {weight}")
+    return open_list
+
+
 def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
-               los_mode: str = "corner_safe") -> PlanResult:
+               los_mode: str = "corner_safe", open_list: str | None = None) -> PlanResult:
     """Theta* (Nash, Daniel, Koenig & Felner 2007), the any-angle peer of the improved A*.
 
     Searches the same 8-connected graph as :func:`astar` (no corner cutting), but a node's
@@ -418,15 +429,25 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
     and 20 columns, walks the grid's clearance map (chessboard distance to the nearest obstacle),
     jumping through open space, and otherwise tests
     the cells it crosses one row (or column) run at a time on jump point search's bitsets (both
-    built once per grid and cached), each giving exactly the plain walk's answer. The open list is a
-    binary heap on ``f`` whose ties (to the larger ``g``) read ``g`` from the search state instead of
-    storing it: one array less to move.
+    built once per grid and cached), each giving exactly the plain walk's answer.
+
+    ``open_list``: ``"buckets"`` (the default with ``weight <= 1``) -- :func:`astar`'s bucket queue
+    (``f`` in 1/16-cell buckets, last in first out inside one; O(1) per push and pop), searching on
+    until no queued ``f`` is below the goal cost found and reopening a closed node that a grid edge
+    improves, so the bound above still holds; inside a bucket the expansion order is not basic
+    Theta*'s, so the parent a node keeps can differ between near-equal ones (on 2,572 random small
+    grids 89 % of the paths were the heap's, the lengths -1.9 % to +2.7 % of its, mean -0.003 %;
+    on the benchmark's large grids and Moving AI maps the mean per grid was -0.4 % to +0.01 %);
+    ``"heap"`` (the default above 1) -- a binary heap on full-precision ``f`` (ties to the larger
+    ``g``, read from the search state): basic Theta*'s expansion order, path and expansion count
+    exactly, 1.2-1.7x slower on those grids.
     """
     check_grid(grid)
     sr, sc = check_cell(grid, start, "start")
     gr, gc = check_cell(grid, goal, "goal")
     w = _weight(weight)
     m = _los_mode(los_mode)
+    ol = _theta_open_list(open_list, w)
     h, wd = grid.occupied.shape
     ws = _workspace(h * wd)
     occ = flat_occupancy(grid)
@@ -438,11 +459,12 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
         rb, cb = _bitsets(grid, occ)
     else:
         clr, rb, cb = np.zeros(1, np.uint16), np.zeros((1, 1), np.uint64), np.zeros((1, 1), np.uint64)
+    kernel = KT.theta_star_kernel if ol == "buckets" else KT.theta_star_heap_kernel
     while True:
         if ws.hf.shape[0] != ws.hn.shape[0]:
             ws.hf = np.empty(ws.hn.shape[0], np.float64)
-        status, length, exp = KT.theta_star_kernel(
-            occ, clr, rb, cb, h, wd, s_node, g_node, w, m, ws.g, ws.sp, ws.next_gen(), ws.hf, ws.hn)
+        status, length, exp = kernel(occ, clr, rb, cb, h, wd, s_node, g_node, w, m, ws.g, ws.sp,
+                                     ws.next_gen(), ws.hf, ws.hn, ws.bx, ws.heads)
         if status != KH.STATUS_HEAP_FULL:
             break
         ws.grow_heap()
@@ -453,7 +475,7 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
 # ---------------------------------------------------------------- front door
 _ASTAR_KW = ("heuristic", "weight", "corner_cutting", "jump_points")
 _LOOP_KW = ("max_iterations", "los_mode")
-_THETA_KW = ("weight", "los_mode")
+_THETA_KW = ("weight", "los_mode", "open_list")
 _METHOD_KW = {"improved": _ASTAR_KW + _LOOP_KW, "astar": _ASTAR_KW, "theta_star": _THETA_KW}
 
 
@@ -466,7 +488,7 @@ def plan(grid: OccupancyGrid, start, goal, method: str = "improved", **kwargs) -
       ``heuristic``, ``weight``, ``corner_cutting``, ``jump_points``, ``max_iterations``, ``los_mode``.
     * ``"astar"`` -- :func:`astar` (options ``heuristic``, ``weight``, ``corner_cutting``,
       ``jump_points``).
-    * ``"theta_star"`` -- :func:`theta_star` (options ``weight``, ``los_mode``).
+    * ``"theta_star"`` -- :func:`theta_star` (options ``weight``, ``los_mode``, ``open_list``).
 
     Raises:
         ValueError: unknown method or option (listing the valid ones), plus the errors of

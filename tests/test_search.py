@@ -328,6 +328,20 @@ def test_theta_star_equals_its_transcription(los_mode, open_list):
     assert found > 30
 
 
+@pytest.mark.parametrize("open_list", ["heap", "buckets"])
+def test_theta_star_length_is_its_polylines(open_list):
+    """The reported length is the returned waypoints' polyline length (for the bucket search also where a
+    reopened node left a descendant's g above its chain's length)."""
+    found = 0
+    for trial, grid, s, t in _theta_problems(9, trials=60):
+        res = theta_star(grid, s, t, open_list=open_list)
+        if res.found:
+            poly = float(np.hypot(*np.diff(res.points, axis=0).T).sum()) if len(res.points) > 1 else 0.0
+            assert res.length == pytest.approx(poly, rel=1e-12, abs=1e-12), (trial, s, t)
+            found += 1
+    assert found > 80
+
+
 def test_theta_star_open_list_choice():
     grid = grid_from(["....", ".#..", "...."])
     default, buckets = theta_star(grid, (0, 0), (2, 3)), theta_star(grid, (0, 0), (2, 3), open_list="buckets")

@@ -469,14 +469,19 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
             break
         ws.grow_heap()
     cells, pts = _path(status, ws, s_node, g_node, wd, ox, oy, res)
-    if ol == "buckets" and len(cells) > 1:
-        # a reopened node leaves its descendants' g above their chain's length (never seen on 2,634
-        # random problems, but possible): report the returned polyline's own length then
-        d = np.diff(cells, axis=0).astype(np.float64)
-        poly = float(np.sqrt((d * d).sum(axis=1)).sum())
-        if poly < length - 1e-9:
-            length = poly
+    length = _chain_length(cells, length) if ol == "buckets" else length
     return PlanResult(status == KH.STATUS_FOUND, cells, pts, float(length) * res, int(exp), [], "theta_star")
+
+
+def _chain_length(cells, g_goal: float) -> float:
+    """The bucket Theta*'s length in cells: the goal's ``g``, or the returned polyline's own length where
+    that is shorter -- a reopened node leaves its descendants' ``g`` above their chain's length (never
+    seen on 2,634 random problems, but possible)."""
+    if len(cells) < 2:
+        return g_goal
+    d = np.diff(cells, axis=0).astype(np.float64)
+    poly = float(np.sqrt((d * d).sum(axis=1)).sum())
+    return poly if poly < g_goal - 1e-9 else g_goal
 
 
 # ---------------------------------------------------------------- front door

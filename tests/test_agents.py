@@ -360,12 +360,14 @@ def test_agents_never_read_human_states(monkeypatch):
         raise AssertionError("an agent read the simulator's human states")
 
     for name in (*PLANNERS, "apf", "random"):
-        agent = make_agent(name, env)
+        agent = make_agent(name, env, **({"seed": 0} if name == "random" else {}))  # same actions every run
         obs, info = env.reset(seed=1)
         monkeypatch.setattr(u, "human_positions", forbidden)
         agent.reset(obs, info)
         for _ in range(20):
-            obs, *_, info = env.step(agent.act(obs, info))
+            obs, _, term, trunc, info = env.step(agent.act(obs, info))
+            if term or trunc:  # a random walk may hit a wall first
+                break
         monkeypatch.undo()
 
 

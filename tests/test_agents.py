@@ -360,7 +360,7 @@ def test_agents_never_read_human_states(monkeypatch):
         raise AssertionError("an agent read the simulator's human states")
 
     for name in (*PLANNERS, "apf", "random"):
-        agent = make_agent(name, env, **({"seed": 0} if name == "random" else {}))  # same actions every run
+        agent = make_agent(name, env, **({"seed": 0} if name in ("random", "apf") else {}))  # same actions every run
         obs, info = env.reset(seed=1)
         monkeypatch.setattr(u, "human_positions", forbidden)
         agent.reset(obs, info)
@@ -499,7 +499,7 @@ def test_classical_agents_drive_a_flat_env_as_they_drive_the_dict_env(name):
     runs = []
     for mode in ("dict", "flat"):
         env = _make_env(scenario="lab", num_humans=2, max_episode_seconds=8.0, observation=mode)
-        agent = make_agent(name, env, **({"seed": 3} if name == "random" else {}))
+        agent = make_agent(name, env, **({"seed": 3} if name in ("random", "apf") else {}))
         info, poses = _episode(env, agent, seed=11)
         runs.append((info["outcome"], poses))
         env.close()
@@ -508,5 +508,5 @@ def test_classical_agents_drive_a_flat_env_as_they_drive_the_dict_env(name):
     env = _make_env(scenario="lab", observation="flat")
     obs, info = env.reset(seed=1)
     assert isinstance(obs, np.ndarray) and obs.ndim == 1
-    action, _ = make_agent(name, env, **({"seed": 3} if name == "random" else {})).predict(obs[None, :])
+    action, _ = make_agent(name, env, **({"seed": 3} if name in ("random", "apf") else {})).predict(obs[None, :])
     assert action.shape == (1, 2)

@@ -360,7 +360,8 @@ def test_agents_never_read_human_states(monkeypatch):
         raise AssertionError("an agent read the simulator's human states")
 
     for name in (*PLANNERS, "apf", "random"):
-        agent = make_agent(name, env, **({"seed": 0} if name in ("random", "apf") else {}))  # same actions every run
+        seeded = {"seed": 0} if name in ("random", "apf") else {}  # same actions every run
+        agent = make_agent(name, env, **seeded)
         obs, info = env.reset(seed=1)
         monkeypatch.setattr(u, "human_positions", forbidden)
         agent.reset(obs, info)
@@ -508,5 +509,6 @@ def test_classical_agents_drive_a_flat_env_as_they_drive_the_dict_env(name):
     env = _make_env(scenario="lab", observation="flat")
     obs, info = env.reset(seed=1)
     assert isinstance(obs, np.ndarray) and obs.ndim == 1
-    action, _ = make_agent(name, env, **({"seed": 3} if name in ("random", "apf") else {})).predict(obs[None, :])
+    seeded = {"seed": 3} if name in ("random", "apf") else {}
+    action, _ = make_agent(name, env, **seeded).predict(obs[None, :])
     assert action.shape == (1, 2)

@@ -67,22 +67,22 @@ decays after ``decay_time`` seconds. Then:
   replan at once; one by a moving obstacle is first given ``block_patience`` (2 s) to clear.
   A replan (at most once per ``replan_period``, 0.5 s) is first *local*: from the pose to the
   first free point of the old path ``rejoin_dist`` past the blockage, on a window around the
-  two (``window_margin`` metres of border), the result spliced into the rest of the old path;
-  if that fails, a *global* replan to the goal (at most once per ``wait_global_period``, 2 s,
-  and not within ``commit_time``, 5 s, of the last accepted global route unless a standing
-  obstacle blocks). Detour-aware hysteresis: a new route (local detour or global route) is
-  accepted only if it is at most ``detour_factor`` (1.3) times the length it replaces plus
-  ``detour_allowance`` (2 m); otherwise the robot keeps its route and waits. Any length is
-  accepted once a standing obstacle has held the robot for ``standing_accept_after`` (3 s) or the
-  robot has been held for ``accept_any_after`` (12 s).
+  two (``window_margin`` metres of border), the result spliced into the rest of the old path
+  (``method="improved"`` with ``optimize_splice``, off by default: the paper's loop optimization
+  then runs over the whole); if that fails, a *global* replan to the goal (at most once per
+  ``wait_global_period``, 2 s, and not within ``commit_time``, 5 s, of the last accepted global
+  route unless a standing obstacle blocks). Detour-aware hysteresis: a new route (local
+  detour or global route) is accepted only if it is at most ``detour_factor`` (1.3) times the
+  length it replaces plus ``detour_allowance`` (2 m); otherwise the robot keeps its route and
+  waits. Any length is accepted once a standing obstacle has held the robot for
+  ``standing_accept_after`` (3 s) or the robot has been held for ``accept_any_after`` (12 s).
 * *waiting* -- the robot holds (turning in place toward its carrot, harmless for a round
   robot) only while its footprint plus ``pass_margin`` (0.05 m), swept along the next
   ``block_stop_dist`` (0.6 m) of path, would meet an unexplained hit; otherwise it drives on
   at most ``pass_speed`` (0.25 m/s) past the marked cells, the collision monitor keeping the
   people at a safe distance. Without any path (the first plan failed) it waits and tries a
   global plan every ``wait_global_period``, preceded by a connected-components check of the
-  grid (a failing search would explore the whole free space); it gives up only when the
-  episode ends.
+  grid (a failing search would explore the whole free space); it gives up only at the episode's end.
 * *collision monitor* (Nav2 collision_monitor's "approach" model, kept apart from the agent
   in :mod:`astarlab.agents.collision_monitor` as Nav2 keeps it apart from its controllers;
   :class:`~astarlab.agents.collision_monitor.CollisionMonitor`) -- the commanded arc is
@@ -190,11 +190,11 @@ class PlannerAgent(RoutePlanning, Agent):
         "commit_time": 5.0,
         "accept_any_after": 12.0,
         "standing_accept_after": 3.0,
-
         "block_stop_dist": 0.6,
         "pass_margin": 0.05,
         "pass_speed": 0.25,
         "local_replan": True,
+        "optimize_splice": False,
         "rejoin_dist": 1.0,
         "window_margin": 1.5,
         "max_path_deviation": 0.75,
@@ -219,6 +219,7 @@ class PlannerAgent(RoutePlanning, Agent):
         "static_match_dist": Number(minimum=0, optional=True),
         "desired_linear_vel": Number(minimum=0, strict=True, optional=True),
         "local_replan": Flag(),
+        "optimize_splice": Flag(),
         "seed": Seed,
     }
 

@@ -11,7 +11,7 @@ the agent allows is rejected (``rejected_replans``); an accepted one becomes the
 When to replan and which lengths to accept is the agent's (``PlannerAgent._replan``).
 
 It is a mixin: it uses the agent's ``params`` (``method``, ``plan_kwargs``, ``snap_radius``,
-``rejoin_dist``, ``window_margin``, ``detour_factor``, ``detour_allowance``), its costmap
+``rejoin_dist``, ``window_margin``, ``detour_factor``, ``detour_allowance``, ``optimize_splice``), its costmap
 (``_costmap``), controller, goal (``_goal``), ``robot_radius``, static clearance field
 (``_clearance``, with ``_rpp_params.arc_clearance``) and counters (``planning_time``,
 ``rejected_replans``).
@@ -185,5 +185,38 @@ class RoutePlanning:
         tail = ctrl.path[rest_mask]
         pts = pts.copy()
         pts[-1] = (xs[k], ys[k])
-        self._set_path(pose, snapped_xy, np.vstack([pts, tail]))
+        spliced = np.vstack([pts, tail])
+        if self.method == "improved" and p["optimize_splice"]:
+            spliced = self._loop_optimize_world(occ, spliced)
+        self._set_path(pose, snapped_xy, spliced)
         return True
+
+    def _loop_optimize_world(self, occ: np.ndarray, pts: np.ndarray) -> np.ndarray:
+        """The paper's loop iterative optimization (Section 2.2) over a spliced path: the detour
+        and the old path's rest are one node list, so the junction and the detour's nodes go
+        wherever the line of sight holds on ``occ`` (the layer the detour was planned on) -- as
+        over a path planned whole. Nodes are cells; the first and last points stay as they are
+        (the snapped start, the true goal), the others become their cells' centres."""
+        from ..planners import loop_optimize
+
+        g = self._costmap.grid
+        cells = g.world_to_cell(pts)
+        inb = (cells[:, 0] >= 0) & (cells[:, 0] < g.height) & (cells[:, 1] >= 0) & (cells[:, 1] < g.width)
+        if len(pts) < 3 or not inb.all():
+            return pts
+        keep = np.ones(len(cells), dtype=bool)  # drop repeated cells (a loop_optimize node list)
+        keep[1:] = np.any(cells[1:] != cells[:-1], axis=1)
+        keep[-1] = True
+        cells, pts = cells[keep], pts[keep]
+        if len(cells) < 3:
+            return pts
+        los_mode = (self.params["plan_kwargs"] or {}).get("los_mode", "corner_safe")
+        t0 = time.perf_counter()
+        try:
+            out = loop_optimize(self._grid(np.ascontiguousarray(occ)), cells, los_mode=los_mode)[-1]
+        finally:
+            self.planning_time += time.perf_counter() - t0
+        if len(out) >= len(cells):
+            return pts
+        mid = g.cell_to_world(out[1:-1]) if len(out) > 2 else np.empty((0, 2))
+        return np.vstack([pts[:1], np.asarray(mid, dtype=np.float64).reshape(-1, 2), pts[-1:]])

@@ -512,3 +512,47 @@ def test_classical_agents_drive_a_flat_env_as_they_drive_the_dict_env(name):
     seeded = {"seed": 3} if name in ("random", "apf") else {}
     action, _ = make_agent(name, env, **seeded).predict(obs[None, :])
     assert action.shape == (1, 2)
+
+
+@pytest.mark.parametrize("route", [0, 2, 3])
+def test_a_spliced_detour_is_loop_optimized_as_a_whole(route, monkeypatch):
+    """With ``optimize_splice=True`` improved_astar splices a local detour into the rest of its path
+    and runs the paper's loop optimization over the whole. Checked by brute force on the layer it used:
+    every segment of the result is in line of sight (or was a segment of the input), no interior
+    vertex has neighbours that see each other (the optimization's fixed point), the result is a
+    subsequence of the input and no longer; the episode then succeeds clear of the person."""
+    from astarlab.agents.route_planning import RoutePlanning
+    from astarlab.envs.scenarios import standing_person
+    from astarlab.planners import OccupancyGrid, line_of_sight
+
+    calls = []
+    real = RoutePlanning._loop_optimize_world
+
+    def spy(self, occ, pts):
+        out = real(self, occ, pts)
+        calls.append((occ.copy(), pts.copy(), out.copy(), self._costmap.grid))
+        return out
+
+    monkeypatch.setattr(RoutePlanning, "_loop_optimize_world", spy)
+    env = _make_env(scenario="crossing", max_episode_seconds=60.0)
+    start, goal, humans = standing_person(route)
+    agent = make_agent("improved_astar", env, tracker="stop_and_turn", optimize_splice=True)
+    info, _ = _episode(env, agent, seed=0, options={"start": start, "goal": goal, "humans": humans})
+    assert info["outcome"] == "success" and info["min_human_distance"] > 0.05, info
+    assert calls, "no local detour was spliced"
+    removed = 0
+    for occ, pts, out, g in calls:
+        grid = OccupancyGrid(occ, g.resolution, g.origin)
+        cin, cout = g.world_to_cell(pts), g.world_to_cell(out)
+        assert np.allclose(out[0], pts[0]) and np.allclose(out[-1], pts[-1])
+        idx = [int(np.flatnonzero((cin == c).all(axis=1))[0]) for c in cout]  # where each node was
+        assert idx == sorted(idx) and idx[0] == 0 and idx[-1] == len(pts) - 1
+        for (a, b), (i, j) in zip(zip(cout[:-1], cout[1:]), zip(idx[:-1], idx[1:])):
+            assert j == i + 1 or line_of_sight(grid, a, b)
+        if len(out) < len(pts):  # optimized: a fixed point of the loop optimization
+            for a, c in zip(cout[:-2], cout[2:]):
+                assert not line_of_sight(grid, a, c)
+        length = lambda q: float(np.hypot(*np.diff(q, axis=0).T).sum())  # noqa: E731
+        assert length(out) <= length(pts) + 1e-9
+        removed += len(pts) - len(out)
+    assert removed > 0

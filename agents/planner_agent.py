@@ -60,21 +60,19 @@ The stop-and-turn tracker drives the planned segments themselves.
 written, inflated by ``person_radius + robot_radius + safety_margin``, into a layer that
 decays after ``decay_time`` seconds. Then:
 
-* *blocked path* -- the remaining path is checked for blockage within ``replan_check_dist``
-  (2 m) ahead of the robot's projection. Walking people are marked only for ``decay_time``
-  (0.4 s: their current footprint, not a trail); cluster centres that stay put are remembered
-  as *standing obstacles* (see the costmap). A blockage by a standing obstacle triggers a
-  replan at once; one by a moving obstacle is first given ``block_patience`` (2 s) to clear.
-  A replan (at most once per ``replan_period``, 0.5 s) is first *local*: from the pose to the
-  first free point of the old path ``rejoin_dist`` past the blockage, on a window around the
-  two (``window_margin`` metres of border), the result spliced into the rest of the old path
-  (``method="improved"`` with ``optimize_splice``, off by default: the paper's loop optimization
-  then runs over the whole); if that fails, a *global* replan to the goal (at most once per
-  ``wait_global_period``, 2 s, and not within ``commit_time``, 5 s, of the last accepted global
-  route unless a standing obstacle blocks). Detour-aware hysteresis: a new route (local
-  detour or global route) is accepted only if it is at most ``detour_factor`` (1.3) times the
-  length it replaces plus ``detour_allowance`` (2 m); otherwise the robot keeps its route and
-  waits. Any length is accepted once a standing obstacle has held the robot for
+* *blocked path* -- the remaining path is checked for blockage within ``replan_check_dist`` (2 m) ahead of
+  the robot's projection. Walking people are marked only for ``decay_time`` (0.4 s: their current footprint,
+  not a trail); cluster centres that stay put are remembered as *standing obstacles* (see the costmap). A
+  blockage by a standing obstacle triggers a replan at once; one by a moving obstacle is first given
+  ``block_patience`` (2 s) to clear. A replan (at most once per ``replan_period``, 0.5 s) is first *local*:
+  from the pose to the first free point of the old path ``rejoin_dist`` past the blockage, on a window
+  around the two (``window_margin`` metres of border), the result spliced into the rest of the old path
+  (``method="improved"`` with ``optimize_splice``, off by default: the paper's loop optimization then runs
+  over the whole); if that fails, a *global* replan to the goal (at most once per ``wait_global_period``,
+  2 s, and not within ``commit_time``, 5 s, of the last accepted global route unless a standing obstacle
+  blocks). Detour-aware hysteresis: a new route (local detour or global route) is accepted only if it is at
+  most ``detour_factor`` (1.3) times the length it replaces plus ``detour_allowance`` (2 m); otherwise the
+  robot keeps its route and waits. Any length is accepted once a standing obstacle has held the robot for
   ``standing_accept_after`` (3 s) or the robot has been held for ``accept_any_after`` (12 s).
 * *waiting* -- the robot holds (turning in place toward its carrot, harmless for a round
   robot) only while its footprint plus ``pass_margin`` (0.05 m), swept along the next
@@ -230,6 +228,8 @@ class PlannerAgent(RoutePlanning, Agent):
         self.name = _AGENT_NAMES[self.method]
         if p["plan_kwargs"]:
             _check_plan_kwargs(self.method, p["plan_kwargs"])
+        if p["optimize_splice"] and self.method != "improved":
+            raise ValueError(f"parameter optimize_splice needs method 'improved', got method {self.method!r}")
         rpp = {k: p[k] for k in _RPP_DEFAULTS}
         rpp["arc_clearance"] = 0.0  # set at reset, once the robot radius is known
         rpp["desired_linear_vel"] = rpp["desired_linear_vel"] or 1.0  # set at reset (env's v_max if None)

@@ -160,7 +160,7 @@ class RoutePlanning:
         xs = np.interp(s, ctrl.cum, ctrl.path[:, 0])
         ys = np.interp(s, ctrl.cum, ctrl.path[:, 1])
         cells = g.world_to_cell(np.stack([xs, ys], axis=1))
-        inb = (cells[:, 0] >= 0) & (cells[:, 0] < g.height) & (cells[:, 1] >= 0) & (cells[:, 1] < g.width)
+        inb = _in_grid(g, cells)
         ok = np.zeros(len(s), dtype=bool)
         ok[inb] = free[cells[inb, 0], cells[inb, 1]]
         idx = np.flatnonzero(ok)
@@ -201,8 +201,7 @@ class RoutePlanning:
 
         g = self._costmap.grid
         cells = g.world_to_cell(pts)
-        inb = (cells[:, 0] >= 0) & (cells[:, 0] < g.height) & (cells[:, 1] >= 0) & (cells[:, 1] < g.width)
-        if len(pts) < 3 or not inb.all():
+        if len(pts) < 3 or not _in_grid(g, cells).all():
             return pts
         keep = np.ones(len(cells), dtype=bool)  # drop repeated cells (a loop_optimize node list)
         keep[1:] = np.any(cells[1:] != cells[:-1], axis=1)
@@ -220,3 +219,8 @@ class RoutePlanning:
             return pts
         mid = g.cell_to_world(out[1:-1]) if len(out) > 2 else np.empty((0, 2))
         return np.vstack([pts[:1], np.asarray(mid, dtype=np.float64).reshape(-1, 2), pts[-1:]])
+
+
+def _in_grid(g: OccupancyGrid, cells: np.ndarray) -> np.ndarray:
+    """Per row of ``cells`` (``N x 2``): whether it lies inside ``g`` (a vectorized ``in_bounds``)."""
+    return (cells[:, 0] >= 0) & (cells[:, 0] < g.height) & (cells[:, 1] >= 0) & (cells[:, 1] < g.width)

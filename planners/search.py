@@ -479,8 +479,7 @@ def _chain_length(cells, g_goal: float) -> float:
     seen on 2,634 random problems, but possible)."""
     if len(cells) < 2:
         return g_goal
-    d = np.diff(cells, axis=0).astype(np.float64)
-    poly = float(np.sqrt((d * d).sum(axis=1)).sum())
+    poly = float(KL.polyline_length(cells[:, 0], cells[:, 1]))
     return poly if poly < g_goal - 1e-9 else g_goal
 
 

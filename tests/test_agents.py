@@ -523,6 +523,7 @@ def test_a_spliced_detour_is_loop_optimized_as_a_whole(route, monkeypatch):
     subsequence of the input and no longer; the episode then succeeds clear of the person."""
     from astarlab.agents.route_planning import RoutePlanning
     from astarlab.envs.scenarios import standing_person
+    from astarlab.evaluation.metrics import path_length
     from astarlab.planners import OccupancyGrid, line_of_sight
 
     calls = []
@@ -552,7 +553,6 @@ def test_a_spliced_detour_is_loop_optimized_as_a_whole(route, monkeypatch):
         if len(out) < len(pts):  # optimized: a fixed point of the loop optimization
             for a, c in zip(cout[:-2], cout[2:]):
                 assert not line_of_sight(grid, a, c)
-        length = lambda q: float(np.hypot(*np.diff(q, axis=0).T).sum())  # noqa: E731
-        assert length(out) <= length(pts) + 1e-9
+        assert path_length(out) <= path_length(pts) + 1e-9
         removed += len(pts) - len(out)
     assert removed > 0

@@ -66,6 +66,14 @@ def _moves(occ, r, c):
                     if free[(dr, 0)] and free[(0, dc)] and not occ[r + dr, c + dc]]
 
 
+def _theta_parent(flat, w, mode, g, pp, cur, nb, mc):
+    """Theta*'s relaxation of neighbour ``nb`` of ``cur`` (parent ``pp``, grid step cost ``mc``): path 2
+    through ``pp`` when it sees ``nb``, else path 1 through ``cur``. Returns ``(g, parent)``."""
+    if pp != cur and KL.los(flat, w, pp[0], pp[1], nb[0], nb[1], mode):
+        return g[pp] + math.sqrt((nb[0] - pp[0]) ** 2 + (nb[1] - pp[1]) ** 2), pp
+    return g[cur] + mc, cur
+
+
 def reference_theta_star(grid, start, goal, los_mode):
     """Basic Theta*: a line of sight check (the plain walk of :func:`line_of_sight`) for every relaxed
     neighbour, in the kernel's neighbour order, float operations and heap ties. Returns
@@ -96,10 +104,7 @@ def reference_theta_star(grid, start, goal, los_mode):
             nb = (r + dr, c + dc)
             if nb in closed:
                 continue
-            if pp != cur and KL.los(flat, w, pp[0], pp[1], nb[0], nb[1], mode):
-                ng, par = g[pp] + math.sqrt((nb[0] - pp[0]) ** 2 + (nb[1] - pp[1]) ** 2), pp
-            else:
-                ng, par = g[cur] + mc, cur
+            ng, par = _theta_parent(flat, w, mode, g, pp, cur, nb, mc)
             if nb in g and ng + 1e-9 >= g[nb]:
                 continue
             g[nb], parent[nb] = ng, par
@@ -145,10 +150,7 @@ def reference_theta_star_buckets(grid, start, goal, los_mode):
             nb = (r + dr, c + dc)
             if nb in closed and g[cur] + mc + 1e-9 >= g[nb]:
                 continue
-            if pp != cur and KL.los(flat, w, pp[0], pp[1], nb[0], nb[1], mode):
-                ng, par = g[pp] + math.sqrt((nb[0] - pp[0]) ** 2 + (nb[1] - pp[1]) ** 2), pp
-            else:
-                ng, par = g[cur] + mc, cur
+            ng, par = _theta_parent(flat, w, mode, g, pp, cur, nb, mc)
             if nb in g and ng + 1e-9 >= g[nb]:
                 continue
             f = ng + hdist(nb)

@@ -15,7 +15,9 @@ ranges (robot frame) and the unexplained hits of the costmap (world frame):
 * *back off* -- if a person is within ``backoff_trigger_dist`` in the front half, nothing is within
   ``backoff_clear_dist`` behind (in a corridor ``lateral_margin`` wider than the robot) and backing
   off keeps the static clearance (see :meth:`CollisionMonitor.keep_clearance`), the robot backs off
-  at ``backoff_speed`` (a command that already reverses at least that fast is kept as it is);
+  at ``backoff_speed`` (a command that already reverses at least that fast is kept as it is); once
+  backing off it goes on until the person is ``backoff_trigger_dist + backoff_hysteresis`` away (else
+  a tracker whose arc grazes a standing person drives in again at once: a limit cycle 5 cm from it);
 * *hard stop* -- if driving ``hard_stop_dist`` on would touch any hit (mapped or not), forward
   motion stops.
 """
@@ -41,6 +43,7 @@ DEFAULTS = {
     "backoff_trigger_dist": 0.05,
     "backoff_clear_dist": 0.3,
     "backoff_speed": 0.1,
+    "backoff_hysteresis": 0.1,
 }
 # Every parameter is a finite number >= 0 (times in seconds, distances in metres, a speed in m/s;
 # 0 switches a rule off).
@@ -67,6 +70,8 @@ class CollisionMonitor:
         self.backoff_trigger_dist = p["backoff_trigger_dist"]
         self.backoff_clear_dist = p["backoff_clear_dist"]
         self.backoff_speed = p["backoff_speed"]
+        self.backoff_hysteresis = p["backoff_hysteresis"]
+        self._backing = False
         self.robot_radius = robot_radius
         self.dt = dt
         self.lidar_range = lidar_range
@@ -87,6 +92,7 @@ class CollisionMonitor:
         """The command after the monitor: ``points`` are the unexplained hits (world frame)."""
         rr = self.robot_radius
         th = pose[2]
+        was_backing, self._backing = self._backing, False
         if len(points):
             dx = points[:, 0] - pose[0]
             dy = points[:, 1] - pose[1]
@@ -100,11 +106,13 @@ class CollisionMonitor:
                 # moving stop_dist forward would bring a person within collision_margin: stop
                 if (np.hypot(xr - self.stop_dist, yr) < rr + self.collision_margin).any():
                     v = 0.0
-            near = front & (gap < self.backoff_trigger_dist)
+            trigger = self.backoff_trigger_dist + (self.backoff_hysteresis if was_backing else 0.0)
+            near = front & (gap < trigger)
             # (a command already backing away at least as fast, e.g. an evasion dodge, is kept)
             if (near.any() and self.backoff_speed > 0 and v > -self.backoff_speed and self.rear_clear(ranges)
                     and self.backoff_keeps_clearance(pose)):
                 v, w = -self.backoff_speed, 0.0
+                self._backing = True
         # Anything (mapped or not) that moving hard_stop_dist forward would touch: no forward motion.
         if v > 0 and self.hard_stop_dist > 0 and self._hard_stop(ranges):
             v = 0.0

@@ -76,9 +76,10 @@ decays after ``decay_time`` seconds. Then:
   ``standing_accept_after`` (3 s) or the robot has been held for ``accept_any_after`` (12 s).
 * *waiting* -- the robot holds (turning in place toward its carrot, harmless for a round
   robot) only while its footprint plus ``pass_margin`` (0.05 m), swept along the next
-  ``block_stop_dist`` (0.6 m) of path, would meet an unexplained hit; otherwise it drives on
-  at most ``pass_speed`` (0.25 m/s) past the marked cells, the collision monitor keeping the
-  people at a safe distance. Without any path (the first plan failed) it waits and tries a
+  ``block_stop_dist`` (0.3 m: ``pass_speed`` times the monitor's ``time_before_collision``, the
+  stretch whose approach the monitor already brakes for) of path, would meet an unexplained hit;
+  otherwise it drives on at most ``pass_speed`` (0.25 m/s) past the marked cells, the collision
+  monitor keeping the people at a safe distance. Without any path (the first plan failed) it waits and tries a
   global plan every ``wait_global_period``, preceded by a connected-components check of the
   grid (a failing search would explore the whole free space); it gives up only at the episode's end.
 * *collision monitor* (Nav2 collision_monitor's "approach" model, kept apart from the agent
@@ -90,7 +91,7 @@ decays after ``decay_time`` seconds. Then:
   would bring the robot within ``collision_margin`` of an unexplained hit, forward motion
   stops; so it does if driving ``hard_stop_dist`` on would touch any hit (mapped or not).
   If a person is within ``backoff_trigger_dist`` in the front half and nothing is within
-  ``backoff_clear_dist`` behind, the robot backs off at ``backoff_speed``.
+  ``backoff_clear_dist`` behind, the robot backs off at ``backoff_speed`` (``backoff_hysteresis`` on).
 * *off path* / *no progress* -- farther than ``max_path_deviation`` from the path (after a
   back-off), or no progress for ``stuck_time``: replan (same acceptance rule).
 * *arrival* -- the episode succeeds once the robot's centre is within ``goal_tolerance`` of the goal,
@@ -131,6 +132,7 @@ from .collision_monitor import RULES as MONITOR_RULES
 from .collision_monitor import CollisionMonitor
 from .controller import RPP_RULES, RegulatedPurePursuit, RPPParams, point_at
 from .costmap import DynamicCostmap
+from .drive_limits import keep_curvature
 from .evasion import DEFAULTS as EVASION_DEFAULTS
 from .evasion import RULES as EVASION_RULES
 from .evasion import PredictiveEvasion
@@ -188,7 +190,7 @@ class PlannerAgent(RoutePlanning, Agent):
         "commit_time": 5.0,
         "accept_any_after": 12.0,
         "standing_accept_after": 3.0,
-        "block_stop_dist": 0.6,
+        "block_stop_dist": 0.3,
         "pass_margin": 0.05,
         "pass_speed": 0.25,
         "local_replan": True,
@@ -380,6 +382,10 @@ class PlannerAgent(RoutePlanning, Agent):
         cm.update(pose, ranges, self.lidar_angles, self.lidar_range, t, self.lidar_min_range)
         mode = self._decide(pose, t)
         v, w = self._COMMANDS[mode](self, pose, vel, t)
+        if v < 0 and not self.monitor.rear_clear(ranges):
+            # the stop-and-turn tracker reversing onto a new path's start: only if clear behind (held,
+            # the robot makes no progress, and after stuck_time a replan starts the path where it is)
+            v = 0.0
         if self.evasion is not None:  # dodge people walking at the robot (agents/evasion.py)
             self.evasion.observe(cm.last_centres, t)
             g, ctrl = cm.grid, self.controller
@@ -531,43 +537,8 @@ class PlannerAgent(RoutePlanning, Agent):
                                  PASS: _command_pass, FOLLOW: _command_follow}
 
     def _keep_curvature(self, v: float, w: float, v_arc: float, w_arc: float, vel) -> tuple[float, float]:
-        """Keep the robot on the tracker's (checked) arc while its speed is acceleration-limited.
-
-        The robot can change its speed by at most ``a_max * dt`` per step; a forward command
-        ``(v, w)`` on the arc of curvature ``w_arc / v_arc`` that asks for more (starting off,
-        braking for the collision monitor) would otherwise be driven on another arc (a tighter one
-        speeding up, the straight tangent braking). The angular velocity is set to the curvature
-        times the speed the robot will actually have; where the angular acceleration limit binds
-        instead (still turning after a turn in place), the speed is the one whose arc the reachable
-        angular velocity follows (or the robot does not speed up). A stop or a turn in place commanded while
-        the robot moves faster than it can stop in one step brakes along the arc being driven instead.
-        """
-        dv = self._a_max * self.dt
-        v_cur = float(vel[0])
-        if v < 0:
-            return v, w  # back-off
-        if v_arc <= 1e-9 or v <= 1e-9:
-            # A stop or a turn in place while still moving: brake along the arc being driven
-            # (w / v of the odometry), turning in place once stopped.
-            if v_cur > dv + 1e-9:
-                return v, max(-self.w_max, min(self.w_max, float(vel[1]) / v_cur * (v_cur - dv)))
-            return v, w
-        kappa = w_arc / v_arc
-        v_exec = min(max(v, v_cur - dv), v_cur + dv)
-        w_t = kappa * v_exec
-        dw = self._alpha_max * self.dt
-        w_cur = float(vel[1])
-        w_exec = min(max(w_t, w_cur - dw), w_cur + dw)
-        if abs(w_exec - w_t) > 1e-9:
-            # The angular limit binds (e.g. still turning after a turn in place): drive at the speed
-            # whose arc the reachable angular velocity follows, or do not speed up.
-            v_match = w_exec / kappa if abs(kappa) > 1e-9 else -1.0
-            if max(0.0, v_cur - dv) <= v_match <= min(v, v_cur + dv):
-                return v_match, w_exec
-            return min(v, max(0.0, v_cur - dv)), w_t
-        if v_exec <= 0 or abs(v_exec - v) < 1e-9:
-            return v, w
-        return v, max(-self.w_max, min(self.w_max, w_t))
+        """:func:`~astarlab.agents.drive_limits.keep_curvature` with this robot's limits."""
+        return keep_curvature(v, w, v_arc, w_arc, vel, self._a_max, self._alpha_max, self.w_max, self.dt)
 
     def _footprint_blocked(self, ctrl, s0: float, s1: float) -> bool:
         """Whether an unexplained hit lies within robot_radius + pass_margin of the path between

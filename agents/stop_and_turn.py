@@ -23,6 +23,12 @@ never cuts a corner.
   the vertex nears). If the heading error to the target vertex exceeds
   ``angular_dist_threshold`` (the robot was displaced, e.g. by a back-off), it brakes and turns
   again.
+* **Back onto the start** -- a new path begins where the robot was when it was planned; a robot
+  that was moving then brakes past that point, along its heading. If it then stands more than
+  ``vertex_xy_tolerance`` off the new first segment, with the path's start behind it, it reverses
+  (straight, braking to stop there) onto the start before it turns, so it drives the first
+  segment itself rather than a parallel line beside it (the planner agent zeroes the reverse if
+  the lidar sees something close behind).
 * **Reached** -- a vertex is reached within ``vertex_xy_tolerance`` or once the robot's
   along-segment position has passed it; the last vertex ends the path (zero command).
 
@@ -80,6 +86,15 @@ def merge_collinear(points, tolerance: float) -> np.ndarray:
     return np.ascontiguousarray(pts[keep])
 
 
+def _segment_distance(x: float, y: float, a, b) -> float:
+    """Distance of the point ``(x, y)`` from the segment ``a b``."""
+    ax, ay, bx, by = float(a[0]), float(a[1]), float(b[0]), float(b[1])
+    ux, uy = bx - ax, by - ay
+    n2 = ux * ux + uy * uy
+    u = min(max(((x - ax) * ux + (y - ay) * uy) / n2, 0.0), 1.0) if n2 > 0 else 0.0
+    return math.hypot(x - (ax + u * ux), y - (ay + u * uy))
+
+
 def _brake_speed(dist: float, accel: float, dt: float) -> float:
     """Largest speed from which braking at ``accel`` (one change per control period ``dt``) stops
     within ``dist``: the discrete stopping distance is ``v^2 / (2 a) + v dt / 2``."""
@@ -124,6 +139,7 @@ class StopAndTurn(RegulatedPurePursuit):
         self.stop_speed = float(stop_speed)
         self.target = 0
         self.turning = True
+        self._start = None
 
     def set_limits(self, max_linear_accel: float, max_angular_accel: float = math.inf) -> None:
         """The robot's acceleration limits (m/s^2, rad/s^2) used for braking and turning."""
@@ -138,6 +154,7 @@ class StopAndTurn(RegulatedPurePursuit):
             super().set_path(merge_collinear(self.path, self.collinear_tolerance))
         self.target = min(1, len(self.path) - 1)
         self.turning = True
+        self._start = self.path[0].copy() if len(self.path) > 1 else None  # see _back_onto_start
 
     # ------------------------------------------------------------ control law
     def _turn_rate(self, err: float, w_cur: float, dt: float) -> float:
@@ -202,8 +219,11 @@ class StopAndTurn(RegulatedPurePursuit):
         if not self.turning and abs(err) > self.angular_dist_threshold and dist > self.vertex_xy_tolerance:
             self.turning = True  # displaced: stop and turn again
         if self.turning:
-            if abs(v_cur) > self.stop_speed:
+            if abs(v_cur) > self.stop_speed and not (self._start is not None and v_cur < 0):
                 return 0.0, 0.0  # brake on the spot before turning
+            back = self._back_onto_start(x, y, th, dt)
+            if back < 0:
+                return back, 0.0
             if abs(err) > self.vertex_yaw_tolerance or abs(w_cur) > self.alpha * dt + 1e-9:
                 return 0.0, self._turn_rate(err, w_cur, dt)
             self.turning = False
@@ -222,6 +242,23 @@ class StopAndTurn(RegulatedPurePursuit):
         w = v * 2.0 * yr / d2 if d2 > 1e-12 else 0.0
         w = max(-p.max_angular_vel, min(p.max_angular_vel, w))
         return v, w
+
+    def _back_onto_start(self, x: float, y: float, th: float, dt: float) -> float:
+        """The reverse speed (< 0) that takes a robot which braked past the new path's start back
+        onto it, straight along its heading; 0 once it is there (or the start is not behind it)."""
+        if self._start is None:
+            return 0.0
+        dx, dy = float(self._start[0]) - x, float(self._start[1]) - y
+        d = math.hypot(dx, dy)
+        behind = -(dx * math.cos(th) + dy * math.sin(th))  # > 0: the start lies behind the robot
+        if (d <= self.vertex_xy_tolerance or behind < 0.9 * d
+                or _segment_distance(x, y, self._start, self.path[1]) <= self.vertex_xy_tolerance):
+            self._start = None  # there, not behind, or it overshot along the first segment itself
+            return 0.0
+        v = min(self.p.desired_linear_vel, _brake_speed(behind, self.max_linear_accel, dt))
+        if dt > 0:
+            v = min(v, behind / dt)
+        return -v
 
     def rotate_towards(self, pose, velocity=(0.0, 0.0), dt: float = 0.1, min_angle: float = 0.2) -> float:
         """Angular velocity turning in place towards the target vertex (0 within ``min_angle``)."""

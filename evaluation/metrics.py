@@ -188,30 +188,45 @@ def avoidance_metrics(traj: dict, goal_xy, robot_radius: float, human_radius: fl
     return out
 
 
-def _route_coordinates(xy, start, goal) -> tuple[np.ndarray, np.ndarray]:
-    """Arc length along the segment ``start -> goal`` of each point's projection (clipped to the
-    segment) and the point's distance from the segment."""
-    a, b = np.asarray(start, dtype=float)[:2], np.asarray(goal, dtype=float)[:2]
+def _route_coordinates(xy, start, goal, route=None) -> tuple[np.ndarray, np.ndarray]:
+    """Arc length along the route of each point's projection (its nearest point, clipped to the
+    route) and the point's distance from it. The route is the segment ``start -> goal``, or the
+    polyline ``route`` (``(N, 2)``, N >= 2) when given."""
     p = np.asarray(xy, dtype=float).reshape(-1, 2)
-    ab = b - a
-    n = float(np.hypot(*ab))
-    if n == 0.0:
-        return np.zeros(len(p)), np.hypot(*(p - a).T)
-    u = ab / n
-    s = np.clip((p - a) @ u, 0.0, n)
-    foot = a + s[:, None] * u
-    return s, np.hypot(*(p - foot).T)
+    if route is None:
+        route = np.array([np.asarray(start, dtype=float)[:2], np.asarray(goal, dtype=float)[:2]])
+    route = np.asarray(route, dtype=float).reshape(-1, 2)
+    best_d = np.full(len(p), np.inf)
+    best_s = np.zeros(len(p))
+    s0 = 0.0
+    for a, b in zip(route[:-1], route[1:]):
+        ab = b - a
+        n = float(np.hypot(*ab))
+        if n == 0.0:
+            continue
+        u = ab / n
+        s = np.clip((p - a) @ u, 0.0, n)
+        d = np.hypot(*(p - (a + s[:, None] * u)).T)
+        better = d < best_d  # the first nearest segment wins ties
+        best_d[better], best_s[better] = d[better], s0 + s[better]
+        s0 += n
+    if not np.isfinite(best_d).all():  # a route of one point
+        best_d = np.hypot(*(p - route[0]).T)
+    return best_s, best_d
 
 
 def detour_window(
     robot_xy, route_start, route_goal, obstacle_xy, *, tolerance: float = DETOUR_TOLERANCE,
-    completed: bool = False,
+    completed: bool = False, route=None,
 ) -> tuple[int, int] | None:  # fmt: skip
-    """The detour around an obstacle on a straight route, as state indices ``(k0, k1)``.
+    """The detour around an obstacle on a route, as state indices ``(k0, k1)``.
 
-    The route is the segment ``route_start -> route_goal`` (free of static obstacles); the
-    obstacle (a standing person) stands on it. With ``d_k`` the robot centre's distance from the
-    segment and ``s_k`` the arc length of its projection:
+    The route is the segment ``route_start -> route_goal``, or the polyline ``route`` (from the
+    start to the goal) when given: the way the robot takes without the obstacle, which keeps its
+    static clearance (where the straight segment passes closer to a wall than that, the robot
+    cannot drive it, nor come back onto it there). The obstacle (a standing person) stands on it.
+    With ``d_k`` the robot centre's distance from the route and ``s_k`` the arc length of its
+    projection:
 
     * **Start** ``k0``: the last state before the robot first *leaves* the route -- the first
       ``k`` with ``d_k > tolerance`` (0.1 m) while the robot is still short of the obstacle
@@ -223,9 +238,9 @@ def detour_window(
     Returns ``None`` when the robot never leaves the route before the obstacle, or leaves it and
     neither rejoins nor completes (a collision or timeout).
     """
-    s, d = _route_coordinates(robot_xy, route_start, route_goal)
+    s, d = _route_coordinates(robot_xy, route_start, route_goal, route)
     s_obs = float(_route_coordinates(np.asarray(obstacle_xy, dtype=float)[None, :2], route_start,
-                                     route_goal)[0][0])  # fmt: skip
+                                     route_goal, route)[0][0])  # fmt: skip
     off = (d > tolerance) & (s < s_obs)
     if not off.any():
         return None

@@ -78,9 +78,12 @@ Definitions (all computed by the harness from the recorded trajectory, never by 
 * **minimum safe distance** -- the smallest distance between the robot's and the person's surfaces
   (robot radius 0.2 m, person radius from the env) over the whole episode.
 * **detour window** (standing person; `detour_window`) -- starts at the last state before the robot
-  first leaves its straight route (centre farther than {DETOUR_TOLERANCE} m from the start -> goal segment,
-  still short of the person); ends at the first later state in which it is back within {DETOUR_TOLERANCE} m
-  of the route past the person (or at the goal, if it arrives before rejoining).
+  first leaves its route (centre farther than {DETOUR_TOLERANCE} m from it, still short of the person); ends
+  at the first later state in which it is back within {DETOUR_TOLERANCE} m of the route past the person (or
+  at the goal, if it arrives before rejoining). The route is the start -> goal segment, except where a
+  planner agent's planning map (robot radius + safety margin) does not let it drive that segment: then
+  it is the agent's improved A* path on that map (`standing_route`; only route 2 from a 0.25 m margin
+  and route 5 from 0.45 m: route 2 passes 0.40 m from a block).
   **Bypass distance** = distance driven inside the window; **avoidance time** = its duration.
 * **3 m window** (`avoidance_window`; extra columns, and the dynamic-person table) -- starts when
   the person's centre is within {AVOID_TRIGGER_RANGE:.0f} m of the robot's and within
@@ -357,6 +360,51 @@ def paper_table2(results, grid, pairs, inflation: float, tracker: str = "stop_an
     return Table(rows, list(headers), headers, title=f"Table 2 ({TRACKER_NAMES[tracker]})", formats=fmt)
 
 
+@functools.cache
+def standing_route(route: int, inflation: float | None) -> np.ndarray:
+    """The way a planner agent whose planning map is the crossing room inflated by ``inflation``
+    (robot radius + safety margin) takes on standing-person route ``route`` without the person, as
+    a polyline from the route's start to its goal: the straight segment where it keeps that
+    clearance (every route does at the default margin), else the improved A* path on that map
+    (route 2 passes 0.40 m from a block, so from a 0.25 m margin its straight segment is inside the
+    inflation). ``None`` (a robot without a planning map: APF) -- the straight segment. The array is
+    read-only (it is cached)."""
+    from astarlab.agents.costmap import nearest_free
+    from astarlab.envs.scenarios import crossing_map
+    from astarlab.planners import line_of_sight, plan
+
+    start, goal = (np.asarray(q, dtype=float) for q in STANDING_ROUTES[route])
+    straight = np.array([start, goal])
+    straight.flags.writeable = False
+    if inflation is None:
+        return straight
+    grid = crossing_map().inflate(inflation)
+    reach = int(math.ceil(0.6 / grid.resolution))  # the agents' snap_radius: an end inside the inflation
+    sc, gc = (nearest_free(grid.free, grid.world_to_cell(q), reach) for q in (start, goal))
+    if sc is None or gc is None or line_of_sight(grid, sc, gc):
+        return straight
+    res = plan(grid, sc, gc, method="improved")
+    if not res.found:
+        return straight
+    pts = np.asarray(res.points, dtype=float)
+    way = np.vstack([start, pts[1:-1], goal])
+    way.flags.writeable = False
+    return way
+
+
+def _route_inflation(label: str, robot_radius: float) -> float | None:
+    """Robot radius + the safety margin of a planner agent's run label; ``None`` for APF."""
+    from astarlab.agents.registry import agent_defaults
+
+    from .episodes import parse_agent
+
+    spec = parse_agent(label)
+    defaults = agent_defaults(spec.name)
+    if "safety_margin" not in defaults:
+        return None
+    return robot_radius + float(dict(spec.params).get("safety_margin", defaults["safety_margin"]))
+
+
 def _standing_metrics(r: dict, traj: dict, robot_radius: float, human_radius: float) -> dict:
     """Min distance, detour window and 3 m window of one standing-person run."""
 
@@ -370,10 +418,12 @@ def _standing_metrics(r: dict, traj: dict, robot_radius: float, human_radius: fl
     if r["outcome"] == "collision_human":
         return out  # the avoidance failed: no bypass, no avoidance time
     out["bypass_3m"], out["time_3m"] = m3["bypass_distance_m"], m3["avoidance_time_s"]
-    start, route_goal = STANDING_ROUTES[int(r["episode"]) - 100]
+    k = int(r["episode"]) - 100
+    start, route_goal = STANDING_ROUTES[k]
     xy = np.column_stack([traj["x"], traj["y"]])
     person = np.asarray(traj["humans"], dtype=float)[0, 0]
-    win = detour_window(xy, start, route_goal, person, completed=r["outcome"] == "success")
+    route = standing_route(k, _route_inflation(r["agent"], robot_radius))
+    win = detour_window(xy, start, route_goal, person, completed=r["outcome"] == "success", route=route)
     if win is not None:
         k0, k1 = win
         out["bypass_distance_m"] = path_length(xy[k0 : k1 + 1])

@@ -21,6 +21,7 @@ from ._kernels_heap import (
     STATUS_HEAP_FULL,
     STATUS_NOT_FOUND,
     bucket_push,
+    bucket_take,
     heap_pop,
     heap_push,
 )
@@ -202,10 +203,7 @@ def _astar_search(bucketed, occ, H, W, start, goal, hmode, weight, corner_cut, g
                 continue
             if curb >= gstop:
                 break  # every queued f is >= the best goal cost: it is optimal
-            heads[s] = bx[e]
-            cur = np.int64(hn[e])
-            bx[e] = free
-            free = np.int64(e)
+            cur, free = bucket_take(heads, hn, bx, free, s, e)
             size -= 1
         else:
             cur = np.int64(hn[0])

@@ -87,6 +87,15 @@ def bucket_push(heads, bn, bx, free, top, b, node):
     return free, top
 
 
+@njit(inline="always")
+def bucket_take(heads, bn, bx, free, s, e):
+    """Unqueue entry ``e``, the top of bucket slot ``s``, and free it. Returns ``(node, free)``."""
+    heads[s] = bx[e]
+    node = np.int64(bn[e])
+    bx[e] = free
+    return node, np.int64(e)
+
+
 
 # ---------------------------------------------------------------- binary heaps
 @njit(inline="always")

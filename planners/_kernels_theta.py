@@ -22,6 +22,7 @@ from ._kernels_heap import (
     STATUS_HEAP_FULL,
     STATUS_NOT_FOUND,
     bucket_push,
+    bucket_take,
 )
 from ._kernels_los import los_bresenham, los_corner_safe_bits, los_corner_safe_clear
 
@@ -244,16 +245,14 @@ def _theta_search(bucketed, occ, clr, rb, cb, H, W, start, goal, weight, los_mod
     expansions = 0
     while size > 0:
         if bucketed:
-            e = heads[curb & bmask]
+            s = curb & bmask
+            e = heads[s]
             if e < 0:
                 curb += 1
                 continue
             if curb >= gstop:
                 break  # every queued f is >= the best goal cost
-            heads[curb & bmask] = bx[e]
-            cur = np.int64(hn[e])
-            bx[e] = free
-            free = np.int64(e)
+            cur, free = bucket_take(heads, hn, bx, free, s, e)
             size -= 1
         else:
             cur = np.int64(hn[0])

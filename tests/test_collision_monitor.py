@@ -80,6 +80,32 @@ def test_back_off_needs_a_clear_rear_and_keeps_the_static_clearance():
     assert m.backoff_keeps_clearance(np.array([1.0, 1.0, math.pi]))
 
 
+def test_a_back_off_goes_on_until_the_hysteresis_is_cleared():
+    """Once backing off, the robot backs off until the person is backoff_trigger_dist +
+    backoff_hysteresis away (a tracker that drives forward again at once would otherwise keep it
+    in a limit cycle 5 cm from a standing person: lab seed 0, episode 98 of the 5-people runs)."""
+    trig, hyst = DEFAULTS["backoff_trigger_dist"], DEFAULTS["backoff_hysteresis"]
+    assert hyst > 0
+    m = _monitor()
+    x, gaps = 0.0, []
+    for _ in range(40):  # the tracker always asks for 0.25 m/s forward; the person's surface 3 cm ahead
+        gap = 0.23 - x - 0.2
+        v, _ = m.filter(np.array([1.0 + x, 1.0, 0.0]), FREE, _ahead(0.23, 0.0), 0.25, 0.0)
+        gaps.append((gap, v))
+        x += v * DT
+    first_release = next(i for i, (_, v) in enumerate(gaps) if v >= 0)
+    assert first_release > 0 and gaps[0][0] < trig  # it started inside the trigger distance ...
+    assert all(v < 0 for _, v in gaps[:first_release])  # ... backed off without a pause ...
+    assert gaps[first_release][0] >= trig + hyst - 1e-9  # ... until past the hysteresis band
+    assert gaps[first_release - 1][0] < trig + hyst
+    # a fresh monitor (not backing off) does not start a back-off inside the hysteresis band
+    assert _monitor().filter(POSE, FREE, _ahead(0.2 + trig + 0.5 * hyst, 0.0), 0.0, 0.3)[0] == 0.0
+    # without hysteresis the back-off stops as soon as the trigger distance is reached
+    m0 = _monitor(backoff_hysteresis=0.0)
+    assert m0.filter(POSE, FREE, _ahead(0.2 + 0.5 * trig, 0.0), 0.0, 0.0)[0] < 0
+    assert m0.filter(POSE, FREE, _ahead(0.2 + trig + 0.5 * hyst, 0.0), 0.0, 0.0)[0] == 0.0
+
+
 def test_unknown_monitor_parameter_is_rejected():
     with pytest.raises(ValueError, match="unknown collision monitor"):
         _monitor(stop_distance=0.1)

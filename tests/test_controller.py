@@ -362,3 +362,46 @@ def test_interpolated_clearance_field_is_a_lower_bound_of_the_true_distance():
         if true > 0.1:  # well outside the obstacles
             worst = max(worst, f - true)
     assert worst <= 1e-9, worst
+
+
+# ------------------------------------------------------------------ the arc under acceleration limits
+def _executed(cmd, vel, a_max, alpha_max, w_max, dt):
+    """The world's rate limiter (envs/world.py World.step): the command the robot executes."""
+    v = min(max(cmd[0], vel[0] - a_max * dt), vel[0] + a_max * dt)
+    w = min(max(max(-w_max, min(w_max, cmd[1])), vel[1] - alpha_max * dt), vel[1] + alpha_max * dt)
+    return v, w
+
+
+def test_keep_curvature_keeps_the_robot_on_the_checked_arc():
+    """Against the world's own rate limiter and a brute-force search of the reachable speeds: whenever
+    some reachable forward speed (not above the command) keeps the checked arc's curvature, the robot
+    executes that curvature; when none does, it does not speed up off the arc."""
+    from astarlab.agents.drive_limits import keep_curvature
+
+    a_max, alpha_max, w_max, dt = 1.0, 3.0, 1.0, 0.1
+    rng = np.random.default_rng(5)
+    reachable = 0
+    for _ in range(3000):
+        vel = (float(rng.uniform(0.0, 0.5)), float(rng.uniform(-1.0, 1.0)))
+        v_arc = float(rng.uniform(0.05, 0.5))
+        w_arc = float(rng.uniform(-1.0, 1.0)) * min(1.0, v_arc / 0.2)
+        scale = float(rng.choice([1.0, rng.uniform(0.0, 1.0)]))  # the monitor may slow the arc
+        v_cmd = v_arc * scale
+        cmd = keep_curvature(v_cmd, w_arc * scale, v_arc, w_arc, vel, a_max, alpha_max, w_max, dt)
+        v, w = _executed(cmd, vel, a_max, alpha_max, w_max, dt)
+        kappa = w_arc / v_arc
+        # brute force: is some forward speed <= the command reachable whose arc is reachable too?
+        lo = max(0.0, vel[0] - a_max * dt)  # the robot cannot brake harder than this
+        speeds = np.linspace(lo, max(lo, min(v_cmd, vel[0] + a_max * dt)), 2001)
+        ok = (speeds > 1e-6) & (np.abs(kappa * speeds - vel[1]) <= alpha_max * dt + 1e-12)
+        ok &= np.abs(kappa * speeds) <= w_max
+        if v_cmd > 1e-9 and ok.any():
+            reachable += 1
+            assert v > 0 and w == pytest.approx(kappa * v, abs=1e-9)  # it drives the checked arc
+        elif v > vel[0] + 1e-9:  # the arc is out of reach: at least it does not speed up off it
+            assert w == pytest.approx(kappa * v, abs=1e-9)
+    assert reachable > 800  # of 3000: the rest need a turn rate or a braking the robot cannot reach
+    # a back-off passes unchanged; a stop commanded at speed brakes along the arc being driven
+    assert keep_curvature(-0.1, 0.0, 0.3, 0.2, (0.3, 0.2), a_max, alpha_max, w_max, dt) == (-0.1, 0.0)
+    v, w = keep_curvature(0.0, 0.0, 0.0, 0.0, (0.4, 0.2), a_max, alpha_max, w_max, dt)
+    assert v == 0.0 and w == pytest.approx(0.2 / 0.4 * 0.3)

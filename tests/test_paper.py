@@ -127,6 +127,69 @@ def test_detour_window_does_not_depend_on_the_route_frame():
     assert a == b
 
 
+def _dense_distance(points, route, n=20001):
+    """Brute force: distance and arc length of each point's nearest sample of the densely sampled route."""
+    route = np.asarray(route, dtype=float)
+    seg = np.hypot(*np.diff(route, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = np.linspace(0.0, cum[-1], n)
+    samples = np.column_stack([np.interp(s, cum, route[:, 0]), np.interp(s, cum, route[:, 1])])
+    d = np.hypot(points[:, None, 0] - samples[None, :, 0], points[:, None, 1] - samples[None, :, 1])
+    j = np.argmin(d, axis=1)
+    return d[np.arange(len(points)), j], s[j]
+
+
+def test_detour_window_on_a_bent_route_against_brute_force():
+    """A route that bends (the way a robot takes round a wall it must keep clear of): the window is
+    measured from it, not from the straight start -> goal segment, which the robot never rejoins."""
+    route = np.array([(0.0, 0.0), (5.0, 0.5), (10.0, 0.0)])
+    person = (5.0, 0.5)
+    s_ = np.linspace(0.0, 1.0, 201)
+    along = np.vstack([route[0] + s_[:100, None] * (route[1] - route[0]) * 2,
+                       route[1] + (s_[100:, None] - 0.5) * (route[2] - route[1]) * 2])
+    bump = np.clip(0.6 - 1.2 * np.abs(along[:, 0] - 5.0) / 2.0, 0.0, None)  # up to 0.6 m off, x in 4..6
+    xy = along + np.column_stack([np.zeros(len(along)), bump])
+    d, s = _dense_distance(xy, route)
+    s_obs = _dense_distance(np.array([person]), route)[1][0]
+    first = int(np.argmax((d > 0.1 + 1e-3) & (s < s_obs)))
+    back = np.flatnonzero((s >= s_obs) & (d <= 0.1 - 1e-3) & (np.arange(len(xy)) > first))
+    k0, k1 = ev.detour_window(xy, route[0], route[-1], person, route=route)
+    assert k0 == first - 1 and k1 == back[0]
+    # the straight segment: the robot is 0.3-0.5 m off it past the person, so the window never closes
+    assert ev.detour_window(xy[:150], route[0], route[-1], person) is None
+    # a two-point route is the segment
+    assert ev.detour_window(xy, route[0], route[-1], person, route=route[[0, -1]]) == \
+        ev.detour_window(xy, route[0], route[-1], person)
+
+
+def test_the_standing_routes_agent_way_keeps_its_clearance():
+    """The way an improved A* agent takes on a standing route without the person (the detour window's
+    route): the straight segment where that keeps robot radius + margin from the walls, else a path
+    that does. Route 2 passes 0.40 m from a block: inside the inflation from a 0.25 m margin."""
+    from astarlab.envs.scenarios import STANDING_ROUTES, crossing_map
+    from astarlab.evaluation.paper import standing_route
+
+    grid = crossing_map()
+    dist = grid.distance_field()
+
+    def clearance(poly):
+        seg = np.hypot(*np.diff(poly, axis=0).T)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        s = np.linspace(0.0, cum[-1], 4000)
+        pts = np.column_stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])])
+        cells = grid.world_to_cell(pts)
+        return dist[cells[:, 0], cells[:, 1]].min()
+
+    for k, (a, b) in enumerate(STANDING_ROUTES):
+        for inflation in (None, 0.3):  # APF; the default margin: the straight segment
+            assert np.array_equal(standing_route(k, inflation), np.array([a, b], dtype=float))
+    straight = np.array(STANDING_ROUTES[1], dtype=float)
+    assert clearance(straight) < 0.55 - grid.resolution
+    bent = standing_route(1, 0.55)
+    assert len(bent) > 2 and np.array_equal(bent[[0, -1]], straight)
+    assert clearance(bent) >= 0.55 - grid.resolution
+
+
 def test_max_deviation():
     xy = _swerve(offset=0.8)
     assert ev.max_deviation(xy, (0.0, 0.0), goal=(10.0, 0.0)) == pytest.approx(0.8)

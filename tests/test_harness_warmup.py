@@ -34,7 +34,9 @@ def test_cold_and_warm_cache_runs_report_the_same_planning_times(tmp_path):
     cold = _planning_times(tmp_path / "cold", cache)  # an empty cache: everything compiles in this run
     assert any(cache.rglob("*.nbi")), "the run did not use the empty cache"
     warm = _planning_times(tmp_path / "warm", cache)
-    assert len(cold) == len(warm) == 3 and min(warm) > 0
+    assert len(cold) == len(warm) == 3 and min(cold) > 0 and min(warm) > 0
+    # one-sided: a compile would make the cold run slower; a cold median below the warm one is noise
+    # (sub-millisecond plans; a 0.5 lower bound failed a fresh-clone CI run that shared its 2 cores)
     ratio = float(np.median(cold)) / float(np.median(warm))
-    assert 0.5 < ratio < 2.0, (cold, warm)
+    assert ratio < 2.0, (cold, warm)
     assert max(cold) < 2.0 * max(warm) + 0.05, (cold, warm)  # no episode carries a compile (seconds)

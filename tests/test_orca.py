@@ -7,6 +7,7 @@ grid for the linear program, brute-force distances for overlaps and walls.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import pickle
 
@@ -399,3 +400,20 @@ def test_orca_people_arrive_and_finish():
     assert np.all(w.crowd.hi[:, 5] == 1)  # HI_FINISHED
     assert np.all(np.hypot(*(w.human_positions - ends).T) < w.social_force.waypoint_tolerance + 1e-9)
     assert math.isfinite(w.nearest_human_distance())
+
+
+def test_params_from_any_copies_and_names_bad_input():
+    from astarlab.envs.people.orca import OrcaParams
+    from astarlab.envs.people.params import SocialForceParams
+
+    for cls, what in ((OrcaParams, "ORCA"), (SocialForceParams, "social force")):
+        base = cls()
+        first = dataclasses.fields(cls)[0].name
+        copy = cls.from_any(base)
+        assert copy == base and copy is not base  # a copy: the caller's object is never shared
+        assert cls.from_any(None) == base
+        assert getattr(cls.from_any({first: 0.123}), first) == 0.123
+        with pytest.raises(ValueError, match=rf"unknown {what} parameter\(s\) \['bogus'\]"):
+            cls.from_any({"bogus": 1})
+        with pytest.raises(ValueError, match=rf"must be None, a dict or {cls.__name__}, got 3"):
+            cls.from_any(3)

@@ -32,7 +32,7 @@ The return value has :func:`~.model.social_force_step`'s meaning, so the world a
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -55,7 +55,7 @@ from .model import (
     walk_step,
     waypoint_update,
 )
-from .params import P_ARRIVE, P_REACT, P_STUCK_D, P_STUCK_T, P_WPTOL
+from .params import P_ARRIVE, P_REACT, P_STUCK_D, P_STUCK_T, P_WPTOL, params_from_any
 
 __all__ = ["OrcaParams", "orca_people_step"]
 
@@ -92,19 +92,8 @@ class OrcaParams:
 
     @classmethod
     def from_any(cls, value) -> OrcaParams:
-        """``None`` (defaults), a dict of overrides or an :class:`OrcaParams`."""
-        if value is None:
-            return cls()
-        if isinstance(value, cls):
-            return cls(**asdict(value))
-        if isinstance(value, dict):
-            unknown = sorted(set(value) - {f.name for f in fields(cls)})
-            if unknown:
-                raise ValueError(
-                    f"unknown ORCA parameter(s) {unknown}; valid: {sorted(f.name for f in fields(cls))}"
-                )
-            return cls(**value)
-        raise ValueError(f"ORCA parameters must be None, a dict or OrcaParams, got {value!r}")
+        """``None`` (defaults), a dict of overrides or an :class:`OrcaParams` (copied)."""
+        return params_from_any(cls, value, "ORCA", "ORCA parameters")
 
     def validate(self) -> None:
         check_number("neighbor_dist", self.neighbor_dist, minimum=0, strict=True)

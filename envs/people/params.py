@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-__all__ = ["N_PARAMS", "SocialForceParams"]
+__all__ = ["N_PARAMS", "SocialForceParams", "params_from_any"]
 
 # indices into the packed parameter vector
 P_TAU, P_AH, P_BH, P_AW, P_BW, P_AR, P_BR = 0, 1, 2, 3, 4, 5, 6
@@ -18,6 +18,24 @@ P_CUT_H, P_CUT_W, P_C, P_COSPHI, P_VMAXF, P_WPTOL, P_ARRIVE, P_REACT = 7, 8, 9, 
 P_CUT_R, P_STEER, P_PASS, P_SLOW, P_STOP, P_STUCK_T, P_STUCK_D = 15, 16, 17, 18, 19, 20, 21
 P_STEER_H, P_PASS_H = 22, 23
 N_PARAMS = 24
+
+
+def params_from_any(cls, value, what: str, arg: str):
+    """A parameter dataclass ``cls`` from ``value``: ``None`` (defaults), an instance (copied) or a
+    dict of field overrides. ``ValueError`` names unknown fields (``what``: the kind, as in "unknown
+    ORCA parameter(s)") or a value of another type (``arg``: the argument's name)."""
+    if value is None:
+        return cls()
+    if isinstance(value, cls):
+        return cls(**asdict(value))
+    if isinstance(value, dict):
+        names = sorted(f.name for f in fields(cls))
+        bad = sorted(set(value) - set(names))
+        if bad:
+            raise ValueError(f"unknown {what} parameter(s) {bad}; valid: {names}")
+        return cls(**value)
+    raise ValueError(f"{arg} must be None, a dict or {cls.__name__}, got {value!r}")
+
 
 #: the fastest preferred speed a person may have, m/s (``human_speed``, ``HumanSpec.speed``);
 #: sprinters peak near 12 m/s
@@ -108,18 +126,8 @@ class SocialForceParams:
 
     @classmethod
     def from_any(cls, value) -> SocialForceParams:
-        """``None`` (defaults), a :class:`SocialForceParams`, or a dict of field overrides."""
-        if value is None:
-            return cls()
-        if isinstance(value, cls):
-            return value
-        if isinstance(value, dict):
-            names = {f.name for f in fields(cls)}
-            bad = sorted(set(value) - names)
-            if bad:
-                raise ValueError(f"unknown social force parameter(s) {bad}; valid: {sorted(names)}")
-            return cls(**value)
-        raise TypeError(f"social_force must be None, a dict or SocialForceParams, got {type(value).__name__}")
+        """``None`` (defaults), a :class:`SocialForceParams` (copied), or a dict of field overrides."""
+        return params_from_any(cls, value, "social force", "social_force")
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first parameter that is not a finite number in its

@@ -96,7 +96,6 @@ def bucket_take(heads, bn, bx, free, s, e):
     return node, np.int64(e)
 
 
-
 # ---------------------------------------------------------------- binary heaps
 @njit(inline="always")
 def heap_push(hk, hn, size, key, node):

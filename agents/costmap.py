@@ -413,6 +413,18 @@ class DynamicCostmap:
         r = self.inflation_radius + self.res
         return bool((np.hypot(st[:, 0] - x, st[:, 1] - y) <= r).any())
 
+    def standing_layer(self) -> np.ndarray:
+        """Boolean mask of the remembered standing obstacles alone: the disc of radius
+        ``person_radius + robot_radius + safety_margin`` round each centre, as the dynamic layer
+        stamps them (the planner agents' global routes plan on it, see their ``global_obstacles``)."""
+        mask = np.full(self.stamp.shape, -np.inf)
+        st = self.standing
+        if len(st):
+            inv = 1.0 / self.res
+            ox, oy = self.origin
+            _stamp_discs(mask, (st[:, 1] - oy) * inv, (st[:, 0] - ox) * inv, self.inflation_radius * inv, 0.0)
+        return mask >= 0.0
+
     def dynamic(self, t: float) -> np.ndarray:
         """Boolean mask of the dynamic layer at time ``t``."""
         return self.stamp >= t - self.decay_time

@@ -70,10 +70,15 @@ decays after ``decay_time`` seconds. Then:
   (``method="improved"`` with ``optimize_splice``, off by default: the paper's loop optimization then runs
   over the whole); if that fails, a *global* replan to the goal (at most once per ``wait_global_period``,
   2 s, and not within ``commit_time``, 5 s, of the last accepted global route unless a standing obstacle
-  blocks). Detour-aware hysteresis: a new route (local detour or global route) is accepted only if it is at
-  most ``detour_factor`` (1.3) times the length it replaces plus ``detour_allowance`` (2 m); otherwise the
-  robot keeps its route and waits. Any length is accepted once a standing obstacle has held the robot for
-  ``standing_accept_after`` (3 s) or the robot has been held for ``accept_any_after`` (12 s).
+  blocks). A global route plans round the static map and the standing obstacles only
+  (``global_obstacles="standing"``): walking people will have moved before the robot gets there, so
+  they are left to the local detours, the hold and the pass, and the route does not swing from door to
+  door as they move (Nav2's split of a global costmap from a local one). ``"all"`` plans it round the
+  whole dynamic layer too (the default until session 12). Detour-aware hysteresis: a new route (local
+  detour or global route) is accepted only if it is at most ``detour_factor`` (1.3) times the length it
+  replaces plus ``detour_allowance`` (2 m); otherwise the robot keeps its route and waits. Any length is
+  accepted once a standing obstacle has held the robot for ``standing_accept_after`` (3 s) or the robot
+  has been held for ``accept_any_after`` (12 s).
 * *waiting* -- the robot holds (turning in place toward its carrot, harmless for a round
   robot) only while its footprint plus ``pass_margin`` (0.05 m), swept along the next
   ``block_stop_dist`` (0.3 m: ``pass_speed`` times the monitor's ``time_before_collision``, the
@@ -144,6 +149,8 @@ __all__ = ["PlannerAgent"]
 
 METHODS = ("improved", "astar", "theta_star")
 TRACKERS = ("pure_pursuit", "stop_and_turn")
+#: what a global replan plans around besides the static map (``global_obstacles``)
+GLOBAL_OBSTACLES = ("standing", "all")
 _AGENT_NAMES = {"improved": "improved_astar", "astar": "astar", "theta_star": "theta_star"}
 
 # The modes of a control cycle (PlannerAgent._decide), each with its command (PlannerAgent._COMMANDS).
@@ -194,6 +201,7 @@ class PlannerAgent(RoutePlanning, Agent):
         "pass_margin": 0.05,
         "pass_speed": 0.25,
         "local_replan": True,
+        "global_obstacles": "standing",
         "optimize_splice": False,
         "rejoin_dist": 1.0,
         "window_margin": 1.5,
@@ -214,6 +222,7 @@ class PlannerAgent(RoutePlanning, Agent):
         **EVASION_RULES,
         "method": Choice(METHODS, "methods"),
         "tracker": Choice(TRACKERS, "trackers"),
+        "global_obstacles": Choice(GLOBAL_OBSTACLES, "global obstacle layers"),
         "plan_kwargs": Kind((dict,), "a dict of astarlab.planners.plan options", optional=True),
         "arc_clearance": Number(minimum=0, optional=True),
         "static_match_dist": Number(minimum=0, optional=True),

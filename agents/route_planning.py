@@ -2,8 +2,9 @@
 
 :class:`RoutePlanning` is the half of :class:`~astarlab.agents.planner_agent.PlannerAgent` that
 makes routes (see that module's docstring: *at reset*, *blocked path*): a global route from the pose
-to the goal on the static inflated map (the first plan) or on the combined static + dynamic layer
-(:meth:`RoutePlanning._global_plan`, after a connected-components check), a local detour from the
+to the goal on the static inflated map (the first plan) or, later, on that map plus the remembered
+standing obstacles (``global_obstacles="standing"``, the default) or plus the whole dynamic layer
+(``"all"``) (:meth:`RoutePlanning._global_plan`, after a connected-components check), a local detour from the
 pose to the first free point of the old path past a blockage (:meth:`RoutePlanning._local_plan`),
 the start and goal snapped to the nearest free cell within ``snap_radius``, and the true goal
 appended when the straight segment to it keeps the tracker's static clearance. A route longer than
@@ -11,10 +12,10 @@ the agent allows is rejected (``rejected_replans``); an accepted one becomes the
 When to replan and which lengths to accept is the agent's (``PlannerAgent._replan``).
 
 It is a mixin: it uses the agent's ``params`` (``method``, ``plan_kwargs``, ``snap_radius``,
-``rejoin_dist``, ``window_margin``, ``detour_factor``, ``detour_allowance``, ``optimize_splice``), its costmap
-(``_costmap``), controller, goal (``_goal``), ``robot_radius``, static clearance field
-(``_clearance``, with ``_rpp_params.arc_clearance``) and counters (``planning_time``,
-``rejected_replans``).
+``global_obstacles``, ``rejoin_dist``, ``window_margin``, ``detour_factor``, ``detour_allowance``,
+``optimize_splice``), its costmap (``_costmap``), controller, goal (``_goal``), ``robot_radius``,
+static clearance field (``_clearance``, with ``_rpp_params.arc_clearance``) and counters
+(``planning_time``, ``rejected_replans``).
 """
 
 from __future__ import annotations
@@ -112,7 +113,13 @@ class RoutePlanning:
         return start, None
 
     def _global_plan(self, pose, t: float, initial: bool = False, max_len: float = math.inf) -> bool:
-        occ = self._costmap.static_inflated if initial else self._costmap.combined(t)
+        cm = self._costmap
+        if initial:
+            occ = cm.static_inflated
+        elif self.params["global_obstacles"] == "standing":
+            occ = cm.static_inflated | cm.standing_layer()  # walking people are the local planner's
+        else:
+            occ = cm.combined(t)
         free = ~occ
         start, snapped_xy = self._start(free, pose)
         goal, _ = self._snap(free, self._goal)

@@ -370,6 +370,7 @@ def standing_route(route: int, inflation: float | None) -> np.ndarray:
     inflation). ``None`` (a robot without a planning map: APF) -- the straight segment. The array is
     read-only (it is cached)."""
     from astarlab.agents.costmap import nearest_free
+    from astarlab.agents.registry import agent_defaults
     from astarlab.envs.scenarios import crossing_map
     from astarlab.planners import line_of_sight, plan
 
@@ -379,7 +380,8 @@ def standing_route(route: int, inflation: float | None) -> np.ndarray:
     if inflation is None:
         return straight
     grid = crossing_map().inflate(inflation)
-    reach = int(math.ceil(0.6 / grid.resolution))  # the agents' snap_radius: an end inside the inflation
+    snap = float(agent_defaults("improved_astar")["snap_radius"])  # an end inside the inflation is snapped
+    reach = int(math.ceil(snap / grid.resolution))
     sc, gc = (nearest_free(grid.free, grid.world_to_cell(q), reach) for q in (start, goal))
     if sc is None or gc is None or line_of_sight(grid, sc, gc):
         return straight

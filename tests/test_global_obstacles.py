@@ -20,13 +20,23 @@ def _env():
     return gym.make("AStarLab-v0", scenario="crossing", max_episode_seconds=60.0)
 
 
-def _disc_cells(cm, centres) -> np.ndarray:
-    """Brute force: the cells whose centre lies within the costmap's person inflation of a centre."""
+def _cell_centres(cm) -> tuple[np.ndarray, np.ndarray]:
+    """World x and y of every cell centre of the costmap's grid."""
     h, w = cm.stamp.shape
     rows, cols = np.mgrid[0:h, 0:w]
-    x = cm.origin[0] + (cols + 0.5) * cm.res
-    y = cm.origin[1] + (rows + 0.5) * cm.res
-    out = np.zeros((h, w), dtype=bool)
+    return cm.origin[0] + (cols + 0.5) * cm.res, cm.origin[1] + (rows + 0.5) * cm.res
+
+
+def _dense(path) -> np.ndarray:
+    """The polyline sampled 50 times per segment."""
+    path = np.asarray(path)
+    return np.concatenate([np.linspace(a, b, 50) for a, b in zip(path[:-1], path[1:])])
+
+
+def _disc_cells(cm, centres) -> np.ndarray:
+    """Brute force: the cells whose centre lies within the costmap's person inflation of a centre."""
+    x, y = _cell_centres(cm)
+    out = np.zeros(x.shape, dtype=bool)
     for cx, cy in centres:
         out |= np.hypot(x - cx, y - cy) <= cm.inflation_radius
     return out
@@ -75,15 +85,12 @@ def test_global_replan_plans_round_what_its_layer_holds(layer):
     agent.reset(obs, info)
     cm = agent._costmap
     t = float(info["time"])
-    h, w = cm.stamp.shape
-    rows, cols = np.mgrid[0:h, 0:w]
-    x = cm.origin[0] + (cols + 0.5) * cm.res
-    y = cm.origin[1] + (rows + 0.5) * cm.res
+    x, y = _cell_centres(cm)
     band = (np.abs(x) < 0.3) & (y < 1.5)
     cm.stamp[band] = t  # walking people's marks, fresh
     assert agent._global_plan(np.asarray(info["pose"]), t)
     path = np.asarray(agent.path)
-    dense = np.concatenate([np.linspace(a, b, 50) for a, b in zip(path[:-1], path[1:])])
+    dense = _dense(path)
     through = (np.abs(dense[:, 0]) < 0.3) & (dense[:, 1] < 1.5)
     length = float(np.hypot(*np.diff(path, axis=0).T).sum())
     if layer == "standing":
@@ -94,8 +101,7 @@ def test_global_replan_plans_round_what_its_layer_holds(layer):
     agent = make_agent("improved_astar", env, global_obstacles=layer)
     _, info = _watch_standing_person(agent, env)
     assert agent._global_plan(np.asarray(info["pose"]), float(info["time"]))
-    path = np.asarray(agent.path)
-    dense = np.concatenate([np.linspace(a, b, 50) for a, b in zip(path[:-1], path[1:])])
+    dense = _dense(agent.path)
     gap = np.hypot(dense[:, 0], dense[:, 1]).min()
     assert gap >= agent._costmap.inflation_radius - 2 * agent._costmap.res  # round the standing person
 

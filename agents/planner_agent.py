@@ -107,7 +107,8 @@ decays after ``decay_time`` seconds. Then:
 
 *Predictive evasion* (``evasion=True``, off by default; :mod:`astarlab.agents.evasion`) dodges
 tracked people whose constant-velocity prediction the command would meet within ``evasion_horizon``;
-it acts on the mode's command, before the collision monitor.
+it acts on the mode's command, before the collision monitor. *Giving way* (``give_way=True``, off by
+default; :mod:`astarlab.agents.give_way`): held face to face with a person, the robot steps aside.
 
 **Control cycle.** Each step the agent updates the costmap and decides its mode
 (``PlannerAgent._decide``): ``no_path`` (waiting for a first plan: hold), ``follow`` (path clear
@@ -141,6 +142,9 @@ from .drive_limits import keep_curvature
 from .evasion import DEFAULTS as EVASION_DEFAULTS
 from .evasion import RULES as EVASION_RULES
 from .evasion import PredictiveEvasion
+from .give_way import DEFAULTS as GIVE_WAY_DEFAULTS
+from .give_way import RULES as GIVE_WAY_RULES
+from .give_way import GiveWay
 from .params import Choice, Flag, Kind, Number, Seed
 from .route_planning import RoutePlanning
 from .stop_and_turn import StopAndTurn
@@ -164,7 +168,7 @@ del _RPP_DEFAULTS["arc_clearance"]  # default depends on the robot radius and ma
 _RPP_DEFAULTS["desired_linear_vel"] = None  # default: the env's v_max (see PARAMS)
 
 
-class PlannerAgent(RoutePlanning, Agent):
+class PlannerAgent(GiveWay, RoutePlanning, Agent):
     """Grid planner + regulated pure pursuit + dynamic-layer replanning (see the module docstring)."""
 
     name = "planner"
@@ -211,6 +215,7 @@ class PlannerAgent(RoutePlanning, Agent):
         # collision monitor (astarlab.agents.collision_monitor)
         **MONITOR_DEFAULTS,
         **EVASION_DEFAULTS,
+        **GIVE_WAY_DEFAULTS,
         "seed": None,
     }
 
@@ -220,6 +225,7 @@ class PlannerAgent(RoutePlanning, Agent):
         **{key: RPP_RULES[key] for key in _RPP_DEFAULTS},
         **MONITOR_RULES,
         **EVASION_RULES,
+        **GIVE_WAY_RULES,
         "method": Choice(METHODS, "methods"),
         "tracker": Choice(TRACKERS, "trackers"),
         "global_obstacles": Choice(GLOBAL_OBSTACLES, "global obstacle layers"),
@@ -326,6 +332,7 @@ class PlannerAgent(RoutePlanning, Agent):
         self._t_progress = float(info.get("time", 0.0))
         self._goal = np.asarray(info["goal"], dtype=np.float64)
         self._arrival = (None, math.inf)
+        self._give_way_reset()
         self.controller.set_path(np.asarray(info["pose"], dtype=np.float64)[None, :2])
         self.path = None
         pose = np.asarray(info["pose"], dtype=np.float64)
@@ -413,6 +420,10 @@ class PlannerAgent(RoutePlanning, Agent):
         :meth:`_state_clear` (follow; replan if off the path). While moving (follow, pass) the
         progress check may replan too (:meth:`_check_progress`)."""
         can_replan = t - self._last_replan_t >= self.params["replan_period"] - 1e-9
+        if self._give_way_active():  # stepping aside for a person (agents/give_way.py)
+            going = self._give_way_step(pose, t)
+            if going is not None:
+                return FOLLOW if going else HOLD
         if self.waiting:
             mode = self._state_no_path(pose, t)
         else:
@@ -424,6 +435,8 @@ class PlannerAgent(RoutePlanning, Agent):
                 mode = self._state_blocked(pose, t, s_proj, s_block, can_replan)
             else:
                 mode = self._state_clear(pose, t, s_proj, can_replan)
+        if mode == HOLD and self._maybe_give_way(pose, t):
+            return FOLLOW  # to the yield spot
         if mode in (FOLLOW, PASS):
             self._check_progress(pose, t, can_replan)
         if mode not in (HOLD, NO_PATH):

@@ -115,8 +115,9 @@ default; :mod:`astarlab.agents.give_way`): held face to face with a person, the 
 ahead, or clear within ``block_stop_dist`` after a replan around a blockage), ``pass`` (blocked, the
 footprint's way clear: at most ``pass_speed``) or ``hold`` (a hit in the footprint's way: turn in
 place towards the carrot); the replans above are made in that step. The mode's command then goes
-through the collision monitor (which may slow, stop or back off) and the arc-keeping above. Routes
-are made by :class:`~astarlab.agents.route_planning.RoutePlanning`.
+through the collision monitor (which may slow, stop or back off) and the arc-keeping above. The
+state step is :class:`~astarlab.agents.mode_decision.ModeDecision`'s, routes are made by
+:class:`~astarlab.agents.route_planning.RoutePlanning`.
 
 The agent only reads the static map, ``info["pose"]``, ``info["goal"]``, ``info["time"]``
 (simulation seconds), ``obs["lidar"]`` and ``obs["velocity"]``. ``planning_time`` sums the
@@ -130,7 +131,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..planners.geometry import arc_into_disc
 from ..planners.grid import OccupancyGrid
 from .base import Agent
 from .collision_monitor import DEFAULTS as MONITOR_DEFAULTS
@@ -145,11 +145,12 @@ from .evasion import PredictiveEvasion
 from .give_way import DEFAULTS as GIVE_WAY_DEFAULTS
 from .give_way import RULES as GIVE_WAY_RULES
 from .give_way import GiveWay
+from .mode_decision import FOLLOW, HOLD, NO_PATH, PASS, ModeDecision
 from .params import Choice, Flag, Kind, Number, Seed
 from .route_planning import RoutePlanning
 from .stop_and_turn import StopAndTurn
 
-__all__ = ["PlannerAgent"]
+__all__ = ["FOLLOW", "HOLD", "NO_PATH", "PASS", "PlannerAgent"]  # the modes: agents/mode_decision.py
 
 METHODS = ("improved", "astar", "theta_star")
 TRACKERS = ("pure_pursuit", "stop_and_turn")
@@ -157,18 +158,12 @@ TRACKERS = ("pure_pursuit", "stop_and_turn")
 GLOBAL_OBSTACLES = ("standing", "all")
 _AGENT_NAMES = {"improved": "improved_astar", "astar": "astar", "theta_star": "theta_star"}
 
-# The modes of a control cycle (PlannerAgent._decide), each with its command (PlannerAgent._COMMANDS).
-NO_PATH = "no_path"  # no path at all: hold (turn towards the carrot), a global plan now and then
-FOLLOW = "follow"  # track the path
-PASS = "pass"  # path blocked ahead, the footprint's way clear: track at <= pass_speed
-HOLD = "hold"  # a hit in the footprint's way: hold, turning in place towards the carrot
-
 _RPP_DEFAULTS = {name: getattr(RPPParams(), name) for name in RPPParams.names()}
 del _RPP_DEFAULTS["arc_clearance"]  # default depends on the robot radius and margin (see PARAMS)
 _RPP_DEFAULTS["desired_linear_vel"] = None  # default: the env's v_max (see PARAMS)
 
 
-class PlannerAgent(GiveWay, RoutePlanning, Agent):
+class PlannerAgent(ModeDecision, GiveWay, RoutePlanning, Agent):
     """Grid planner + regulated pure pursuit + dynamic-layer replanning (see the module docstring)."""
 
     name = "planner"
@@ -405,137 +400,12 @@ class PlannerAgent(GiveWay, RoutePlanning, Agent):
         if self.evasion is not None:  # dodge people walking at the robot (agents/evasion.py)
             self.evasion.observe(cm.last_centres, t)
             g, ctrl = cm.grid, self.controller
-            carrot = _point(ctrl, ctrl.s + 1.0) if self.path is not None else self._goal
+            carrot = point_at(ctrl.path, ctrl.cum, ctrl.s + 1.0) if self.path is not None else self._goal
             v, w = self.evasion.filter(pose, vel, v, w, t, carrot, self._clearance, g.origin, g.resolution)
         v_arc, w_arc = v, w
         v, w = self.monitor.filter(pose, ranges, cm.last_points, v, w)
         v, w = self._keep_curvature(v, w, v_arc, w_arc, vel)
         return self._to_action(v, w)
-
-    def _decide(self, pose, t: float) -> str:
-        """The state step: this cycle's mode (``NO_PATH``, ``FOLLOW``, ``PASS`` or ``HOLD``).
-
-        Without a path: :meth:`_state_no_path`. With one, the path is checked ``replan_check_dist``
-        ahead: blocked -- :meth:`_state_blocked` (replan, then hold or pass); clear --
-        :meth:`_state_clear` (follow; replan if off the path). While moving (follow, pass) the
-        progress check may replan too (:meth:`_check_progress`)."""
-        can_replan = t - self._last_replan_t >= self.params["replan_period"] - 1e-9
-        if self._give_way_active():  # stepping aside for a person (agents/give_way.py)
-            going = self._give_way_step(pose, t)
-            if going is not None:
-                return FOLLOW if going else HOLD
-        if self.waiting:
-            mode = self._state_no_path(pose, t)
-        else:
-            ctrl = self.controller
-            ctrl.update_progress(pose[0], pose[1])
-            s_proj = ctrl.s
-            s_block = self._blocked(ctrl, s_proj, s_proj + self.params["replan_check_dist"], t)
-            if s_block >= 0:
-                mode = self._state_blocked(pose, t, s_proj, s_block, can_replan)
-            else:
-                mode = self._state_clear(pose, t, s_proj, can_replan)
-        if mode == HOLD and self._maybe_give_way(pose, t):
-            return FOLLOW  # to the yield spot
-        if mode in (FOLLOW, PASS):
-            self._check_progress(pose, t, can_replan)
-        if mode not in (HOLD, NO_PATH):
-            self._hold_t0 = None
-        return mode
-
-    def _state_no_path(self, pose, t: float) -> str:
-        """No path at all (the first plan failed): a global plan every ``wait_global_period``;
-        follow it once found, else keep waiting."""
-        if t - self._last_global_t >= self.params["wait_global_period"] - 1e-9:
-            self._replan(pose, t, None, force=True)
-        return NO_PATH if self.waiting else FOLLOW
-
-    def _state_blocked(self, pose, t: float, s_proj: float, s_block: float, can_replan: bool) -> str:
-        """The path is blocked at arc ``s_block``: a standing obstacle is replanned around at once,
-        a moving one is given ``block_patience`` to pass. If still blocked, hold while the robot's
-        footprint (+ ``pass_margin``) swept along the next ``block_stop_dist`` of path would meet a
-        hit, else pass slowly (the collision monitor keeping the people at a safe distance)."""
-        p = self.params
-        ctrl = self.controller
-        if self._block_t0 is None:
-            self._block_t0 = t
-        bx, by = _point(ctrl, s_block)
-        standing = self._costmap.near_standing(bx, by)
-        waited = t - self._block_t0
-        if can_replan and (standing or waited >= p["block_patience"] - 1e-9):
-            s_proj, s_block = self._replan_blocked(pose, t, s_proj, s_block, standing)
-        mode = FOLLOW
-        if s_block >= 0:
-            s_stop = min(s_proj + p["block_stop_dist"], self._arrival_arc(ctrl))
-            if self._footprint_blocked(ctrl, s_proj, s_stop):
-                mode = HOLD
-                if self._hold_t0 is None:
-                    self._hold_t0 = t
-            else:
-                mode = PASS
-        if not (mode == HOLD and standing):
-            self._standing_t0 = None  # counts while a standing obstacle holds the robot
-        elif self._standing_t0 is None:
-            self._standing_t0 = t
-        return mode
-
-    def _replan_blocked(self, pose, t: float, s_proj: float, s_block: float, standing: bool):
-        """Replan around a blockage (a global route only outside ``commit_time`` of the last one,
-        unless a standing obstacle blocks); the new ``(s_proj, s_block)``, the blockage now looked
-        for within ``block_stop_dist``, or the old ones if the replan failed."""
-        p = self.params
-        ctrl = self.controller
-        committed = t < self._commit_until and not standing
-        allow_global = (not committed and
-                        t - self._last_global_t >= p["wait_global_period"] - 1e-9)
-        if self._replan(pose, t, s_block, allow_global=allow_global):
-            s_proj = ctrl.s
-            s_block = self._blocked(ctrl, s_proj, s_proj + p["block_stop_dist"], t)
-        return s_proj, s_block
-
-    def _blocked(self, ctrl, s0: float, s1: float, t: float) -> float:
-        """The costmap's first blocked arc of the path between ``s0`` and ``s1``, looked for only up to
-        where the path enters the goal region (:meth:`_arrival_arc`); -1 if none."""
-        s1 = min(s1, self._arrival_arc(ctrl))
-        if s1 < s0:
-            return -1.0
-        return self._costmap.blocked(ctrl.path, ctrl.cum, s0, s1, t)
-
-    def _arrival_arc(self, ctrl) -> float:
-        """Arc length at which the path first comes within ``goal_tolerance - goal_reach_margin`` of the
-        goal (the path's length if it never does); cached per path."""
-        path = ctrl.path
-        if self._arrival[0] is not path:
-            r = max(0.0, self.goal_tolerance - self.params["goal_reach_margin"])
-            self._arrival = (path, arc_into_disc(path, ctrl.cum, self._goal, r))
-        return self._arrival[1]
-
-    def _state_clear(self, pose, t: float, s_proj: float, can_replan: bool) -> str:
-        """The path is clear ahead: follow it; farther than ``max_path_deviation`` from it (after a
-        back-off), replan."""
-        p = self.params
-        ctrl = self.controller
-        self._block_t0 = None
-        self._standing_t0 = None
-        if can_replan and p["max_path_deviation"] > 0:
-            px, py = ctrl.path[ctrl.seg] if len(ctrl.path) == 1 else _point(ctrl, s_proj)
-            if math.hypot(px - pose[0], py - pose[1]) > p["max_path_deviation"]:
-                self._replan(pose, t, None)
-        return FOLLOW
-
-    def _check_progress(self, pose, t: float, can_replan: bool) -> None:
-        """No progress (towards the goal or along the path) for ``stuck_time``, e.g. squeezed
-        beside a person: replan from here."""
-        x, y = pose[0], pose[1]
-        prog = self.controller.s
-        d_goal = math.hypot(self._goal[0] - x, self._goal[1] - y)
-        if d_goal < self._best_goal - 0.1 or prog > self._best_prog + 0.1:
-            self._best_goal = min(self._best_goal, d_goal)
-            self._best_prog = max(self._best_prog, prog)
-            self._t_progress = t
-        elif t - self._t_progress > self.params["stuck_time"] and can_replan:
-            self._replan(pose, t, None)
-            self._t_progress = t
 
     # The command of each mode.
     def _command_hold(self, pose, vel, t: float) -> tuple[float, float]:
@@ -562,20 +432,6 @@ class PlannerAgent(GiveWay, RoutePlanning, Agent):
         """:func:`~astarlab.agents.drive_limits.keep_curvature` with this robot's limits."""
         return keep_curvature(v, w, v_arc, w_arc, vel, self._a_max, self._alpha_max, self.w_max, self.dt)
 
-    def _footprint_blocked(self, ctrl, s0: float, s1: float) -> bool:
-        """Whether an unexplained hit lies within robot_radius + pass_margin of the path between
-        arcs s0 and s1 (sampled every 5 cm)."""
-        pts = self._costmap.last_points
-        if len(pts) == 0:
-            return False
-        s1 = min(s1, ctrl.length)
-        s = np.arange(s0, s1 + 1e-9, 0.05) if s1 > s0 else np.array([s0])
-        xs = np.interp(s, ctrl.cum, ctrl.path[:, 0])
-        ys = np.interp(s, ctrl.cum, ctrl.path[:, 1])
-        r = self.robot_radius + self.params["pass_margin"]
-        d2 = (xs[:, None] - pts[None, :, 0]) ** 2 + (ys[:, None] - pts[None, :, 1]) ** 2
-        return bool((d2 < r * r).any())
-
 
 def _check_plan_kwargs(method: str, kwargs: dict) -> None:
     """Fail now, not at the first plan: plan a one-step problem with these options (their names and
@@ -587,7 +443,3 @@ def _check_plan_kwargs(method: str, kwargs: dict) -> None:
         plan(probe, (0, 0), (0, 1), method=method, **kwargs)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"parameter plan_kwargs: {exc}") from None
-
-
-def _point(ctrl: RegulatedPurePursuit, s: float):
-    return point_at(ctrl.path, ctrl.cum, float(s))

@@ -16,11 +16,12 @@ aside (the env's people do so for each other, :mod:`astarlab.envs.people.crowd`)
   ``give_way_keep_off`` from where it stands), the free area the robot would cut off from the person
   is measured (the static map eroded by ``person_radius``, in a window ``give_way_window`` metres round
   the person: the cells the person cannot walk to with the robot's disc of ``robot_radius +
-  person_radius`` closed, the disc itself not counted). The spot that cuts off least wins (ties, within
-  ``give_way_tie`` m^2: the shortest walk), if it cuts off at least ``give_way_min_gain`` m^2 less than
-  the robot where it stands -- otherwise (in open space, say) giving way would not help the person, and
-  the robot keeps holding. In a door's mouth this moves the robot off the door rather than through it; at a
-  pocket's mouth, out of the mouth;
+  person_radius + give_way_clearance`` closed -- the clearance people keep from the robot when they
+  pass it, 0.15 m as the env's people re-plan round it -- the disc itself not counted). The spot that
+  cuts off least wins (ties, within ``give_way_tie`` m^2: the shortest walk), if it cuts off at least
+  ``give_way_min_gain`` m^2 less than the robot where it stands -- otherwise (in open space, say) giving
+  way would not help the person, and the robot keeps holding. At a pocket's mouth, say, the robot
+  steps out of the mouth (``tests/test_give_way.py``);
 * **how** -- the robot plans there (the agent's method) and drives there with its tracker, the
   collision monitor on, for at most ``give_way_timeout`` seconds, waits ``give_way_wait`` seconds, then
   drives back the way it came and on along the route it had (the usual blockage checks and replans
@@ -53,6 +54,7 @@ DEFAULTS = {
     "give_way_step": 0.2,
     "give_way_keep_off": None,  # None: robot_radius + person_radius + 0.2
     "give_way_window": 3.5,
+    "give_way_clearance": 0.15,
     "give_way_min_gain": 0.5,
     "give_way_tie": 0.1,
     "give_way_wait": 2.0,
@@ -185,7 +187,7 @@ class GiveWay:
         keep = p["give_way_keep_off"]
         spot = yield_spot(
             ~occ, start, self._gw_person_free, pcell, g.resolution,
-            block_radius=self.robot_radius + p["person_radius"],
+            block_radius=self.robot_radius + p["person_radius"] + p["give_way_clearance"],
             keep_off=self.robot_radius + p["person_radius"] + 0.2 if keep is None else keep,
             reach=p["give_way_reach"], step=p["give_way_step"], window=p["give_way_window"],
             min_gain=p["give_way_min_gain"], tie=p["give_way_tie"],

@@ -9,38 +9,17 @@ import math
 
 import numpy as np
 import pytest
+from grid_reference import SQRT2, STEPS, grid_edges
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from astarlab.planners import costmap_astar, walk_distance
 
-SQRT2 = math.sqrt(2.0)
-STEPS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
-
-
-def _edges(free):
-    """Directed edges ``(u, v, length)`` of the 8-connected graph without corner cutting."""
-    H, W = free.shape
-    out = []
-    for r in range(H):
-        for c in range(W):
-            if not free[r, c]:
-                continue
-            for dr, dc in STEPS:
-                vr, vc = r + dr, c + dc
-                if not (0 <= vr < H and 0 <= vc < W and free[vr, vc]):
-                    continue
-                diag = dr != 0 and dc != 0
-                if diag and not (free[r, vc] and free[vr, c]):
-                    continue
-                out.append((r * W + c, vr * W + vc, SQRT2 if diag else 1.0))
-    return out
-
 
 def _reference(free, cost, start):
     """scipy Dijkstra from ``start``: ``(cost-map distances, walking distances)`` per cell."""
     H, W = free.shape
-    e = _edges(free)
+    e = grid_edges(free)
     u = np.array([a for a, _, _ in e], dtype=np.int64)
     v = np.array([b for _, b, _ in e], dtype=np.int64)
     length = np.array([d for _, _, d in e])

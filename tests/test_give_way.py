@@ -9,38 +9,11 @@ from collections import deque
 import gymnasium as gym
 import numpy as np
 import pytest
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
+from grid_reference import STEPS, walking_distance
 
 from astarlab.agents import make_agent
 from astarlab.agents.give_way import cut_off, yield_spot
 from astarlab.envs.scenarios import HumanSpec
-
-_STEPS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
-
-
-def _walk_reference(free: np.ndarray, start) -> np.ndarray:
-    """Walking distance in cells by Dijkstra over an explicit graph: 8-connected, a diagonal step only
-    when both orthogonal cells it passes are free."""
-    h, w = free.shape
-    rows, cols, cost = [], [], []
-    for r in range(h):
-        for c in range(w):
-            if not free[r, c]:
-                continue
-            for dr, dc in _STEPS:
-                rr, cc = r + dr, c + dc
-                if not (0 <= rr < h and 0 <= cc < w and free[rr, cc]):
-                    continue
-                if dr and dc and not (free[r + dr, c] and free[r, c + dc]):
-                    continue
-                rows.append(r * w + c)
-                cols.append(rr * w + cc)
-                cost.append(math.sqrt(2.0) if dr and dc else 1.0)
-    graph = csr_matrix((cost, (rows, cols)), shape=(h * w, h * w))
-    d = dijkstra(graph, indices=start[0] * w + start[1])
-    d[~free.ravel()] = np.inf
-    return d.reshape(h, w)
 
 
 def _cut_off_reference(person_free: np.ndarray, pcell, rcell, block_cells: float) -> int:
@@ -58,7 +31,7 @@ def _cut_off_reference(person_free: np.ndarray, pcell, rcell, block_cells: float
     queue = deque([tuple(pcell)])
     while queue:
         r, c = queue.popleft()
-        for dr, dc in _STEPS:
+        for dr, dc in STEPS:
             n = (r + dr, c + dc)
             if 0 <= n[0] < h and 0 <= n[1] < w and n not in seen and open_(*n):
                 seen.add(n)
@@ -69,7 +42,7 @@ def _cut_off_reference(person_free: np.ndarray, pcell, rcell, block_cells: float
 def _spot_reference(free, start, person_free, pcell, res, *, block_radius, keep_off, reach, step, window,
                     min_gain, tie):  # fmt: skip
     """The rule of yield_spot written out cell by cell: the acceptable spots and their walks."""
-    walk = _walk_reference(free, start) * res
+    walk = walking_distance(free, start) * res
     k = max(1, round(step / res))
     w = math.ceil(window / res)
     r0, c0 = max(0, pcell[0] - w), max(0, pcell[1] - w)

@@ -262,6 +262,9 @@ class AStarLabEnv(gym.Env):
       moves the people by ORCA (:mod:`astarlab.envs.people.orca`) instead of the social force;
       scenarios ``"circle_crossing"`` and ``"square_crossing"`` (CrowdNav's protocol) with
       scenario presets applied to the keys the user did not set.
+    * v0 (session 13, same id; the default dynamics unchanged): ``social_force`` parameter
+      ``give_up_after`` (0, off): from that consecutive stuck event on with the robot in its way, a
+      person walks on to the first later waypoint it can reach round the robot.
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 10}

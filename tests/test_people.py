@@ -26,6 +26,7 @@ from astarlab.envs.humans import (
     social_force_step,
 )
 from astarlab.envs.lidar import build_bins
+from astarlab.envs.people.model import HI_NSTUCK
 from astarlab.envs.world import World
 from astarlab.planners import OccupancyGrid
 
@@ -413,3 +414,37 @@ def test_people_never_enter_walls_in_the_lab():
             pts.append(world.human_positions)
     pts = np.concatenate(pts)
     assert cell_distance(sc.grid, pts).min() >= world.human_radius - 1e-6
+
+
+def test_a_person_gives_up_a_waypoint_the_robot_holds():
+    """The robot stands in a 0.8 m corridor; a person's route (not looping) runs from the left room
+    through the corridor to B in the right room, then to C back in the left room. By default the person,
+    stuck facing the robot, keeps re-planning its way to B through the robot -- the hovering of the lab's
+    standoffs -- and never reaches C; with ``give_up_after=3`` it gives up B at its third consecutive
+    stuck event and walks on to C. Neither touches the robot."""
+    grid = _corridor(0.8)
+    pose = (5.0, 1.5, math.pi)  # in the corridor, x in [3, 7]
+    a, b, c = (1.0, 1.5), (8.5, 1.5), (1.0, 2.5)
+    reached = {}
+    for give_up in (0, 3):
+        world = World(grid, humans_react_to_robot=True, social_force={"give_up_after": give_up})
+        world.reset(pose, [Spec(np.array([a, b, c]), 1.2, "crossing", False)], np.random.default_rng(0))
+        first_c, touched, stuck = None, False, 0
+        for k in range(600):
+            world.step(0.0, 0.0)
+            touched |= world.collided_human
+            if first_c is None:
+                stuck = max(stuck, int(world.crowd.hi[0, HI_NSTUCK]))
+                p = world.human_positions[0]
+                if math.hypot(p[0] - c[0], p[1] - c[1]) < 0.4:
+                    first_c = k * world.dt
+        assert not touched, give_up
+        reached[give_up] = (first_c, stuck)
+    assert reached[0][0] is None and reached[0][1] >= 10, reached  # hovers for the whole minute
+    assert reached[3][0] is not None and reached[3][1] == 3, reached  # gave up B at the third event
+
+
+def test_give_up_after_must_be_a_whole_number():
+    for bad in (-1, 2.5, True):
+        with pytest.raises(ValueError, match="give_up_after"):
+            World(room_grid(), social_force={"give_up_after": bad})

@@ -215,7 +215,15 @@ class Crowd:
                 return True
         sf = self.social_force
         patience = 3.0 * sf.stuck_time + sf.yield_pause
-        if loop and self.time - self.turned[i] > patience:  # turn round: the cycle backwards
+        give_up = (sf.give_up_after > 0 and blocker is not None and blocker[0] < 0
+                   and self.hi[i, model.HI_NSTUCK] >= sf.give_up_after)
+        if give_up:  # walk on to the first later waypoint reachable round the robot
+            for k in range(1, len(cycle)):
+                detour = router.route(pos, cycle[k], blocks)
+                if detour is not None:
+                    rest = np.roll(cycle, -k, axis=0) if loop else cycle[k:]
+                    return self._take_detour(i, detour, rest, loop)
+        if loop and (give_up or self.time - self.turned[i] > patience):  # turn round: the cycle backwards
             cycle = cycle[::-1]
             self.turned[i] = self.time
         detour = router.route(pos, cycle[0], blocks, detour=3.0)

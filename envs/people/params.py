@@ -62,6 +62,7 @@ _NON_NEGATIVE = (
     "stuck_time",
     "stuck_progress",
     "yield_pause",
+    "give_up_after",
 )
 
 
@@ -97,6 +98,11 @@ class SocialForceParams:
             current waypoint after which a walker is flagged stuck (0 disables it).
         stuck_progress: see ``stuck_time`` (m).
         yield_pause: seconds a person who stepped aside for someone waits there.
+        give_up_after: from this consecutive stuck event on with the robot in its way, a person
+            gives up the waypoint the robot keeps it from: it walks on to the first later
+            waypoint of its route it can reach round the robot, or (a looping route) turns
+            round at once instead of waiting out its patience. 0 (the default): never -- such a
+            person keeps re-planning its way through the robot (see ``Crowd.reroute``).
     """
 
     tau: float = 0.5
@@ -123,6 +129,7 @@ class SocialForceParams:
     stuck_time: float = 2.0
     stuck_progress: float = 0.1
     yield_pause: float = 2.0
+    give_up_after: int = 0
 
     @classmethod
     def from_any(cls, value) -> SocialForceParams:
@@ -139,7 +146,7 @@ class SocialForceParams:
             if k in positive:
                 check_number(f"social force parameter {k!r}", v, minimum=0, strict=True)
             elif k in _NON_NEGATIVE:
-                check_number(f"social force parameter {k!r}", v, minimum=0)
+                check_number(f"social force parameter {k!r}", v, minimum=0, integer=k == "give_up_after")
             else:
                 check_number(f"social force parameter {k!r}", v)
         if not self.robot_slow_distance > self.robot_stop_distance:

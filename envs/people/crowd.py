@@ -190,6 +190,10 @@ class Crowd:
           ``2 r + 0.2`` m off the other's way (the other person's next waypoints; for the
           robot, the line from it through this person), wait there ``yield_pause`` s, then
           go on -- how people resolve a doorway or corridor standoff.
+        * With ``give_up_after`` (social force parameter, off by default) and the robot in the
+          way from that consecutive event on: the person walks on to the first later waypoint
+          it can reach round the blockers (a looping route rotated to start there) and, if it
+          can reach none, turns a looping route round at once (below).
         * Otherwise a looping route is walked the other way round from the previous
           waypoint (at most once per ``3 stuck_time + yield_pause``, so that a standoff does
           not make it flip back and forth); else the way re-planned.

@@ -43,7 +43,7 @@ from numba import njit
 from ..planners.checks import check_number
 from ..planners.grid import OccupancyGrid
 
-__all__ = ["DynamicCostmap", "nearest_free", "path_blocked"]
+__all__ = ["DynamicCostmap", "disc_mask", "nearest_free", "path_blocked"]
 
 
 @njit(cache=True)
@@ -236,6 +236,16 @@ def path_blocked(path, cum, s0, s1, stamp, t_min, static_occ, ox, oy, res):
     return -1.0
 
 
+def disc_mask(shape, rows, cols, radius_cells: float) -> np.ndarray:
+    """Boolean mask of the cells whose centre lies within ``radius_cells`` of a centre
+    ``(rows[k], cols[k])`` (continuous cell units: row + 0.5 is the centre of row ``row``), by the
+    dynamic layer's compiled disc stamp."""
+    mask = np.full(shape, -np.inf)
+    _stamp_discs(mask, np.asarray(rows, dtype=np.float64), np.asarray(cols, dtype=np.float64),
+                 float(radius_cells), 0.0)  # fmt: skip
+    return mask >= 0.0
+
+
 def nearest_free(free: np.ndarray, cell, radius_cells: int):
     """Nearest cell (Euclidean) of ``free`` to ``cell`` within ``radius_cells``, or None."""
     r, c = int(cell[0]), int(cell[1])
@@ -417,13 +427,11 @@ class DynamicCostmap:
         """Boolean mask of the remembered standing obstacles alone: the disc of radius
         ``person_radius + robot_radius + safety_margin`` round each centre, as the dynamic layer
         stamps them (the planner agents' global routes plan on it, see their ``global_obstacles``)."""
-        mask = np.full(self.stamp.shape, -np.inf)
         st = self.standing
-        if len(st):
-            inv = 1.0 / self.res
-            ox, oy = self.origin
-            _stamp_discs(mask, (st[:, 1] - oy) * inv, (st[:, 0] - ox) * inv, self.inflation_radius * inv, 0.0)
-        return mask >= 0.0
+        inv = 1.0 / self.res
+        ox, oy = self.origin
+        rows, cols = (st[:, 1] - oy) * inv, (st[:, 0] - ox) * inv
+        return disc_mask(self.stamp.shape, rows, cols, self.inflation_radius * inv)
 
     def dynamic(self, t: float) -> np.ndarray:
         """Boolean mask of the dynamic layer at time ``t``."""

@@ -40,7 +40,7 @@ import numpy as np
 
 from ..planners import walk_distance
 from .controller import point_at
-from .costmap import nearest_free
+from .costmap import disc_mask, nearest_free
 from .params import Flag, Number
 
 __all__ = ["DEFAULTS", "RULES", "GiveWay", "cut_off", "yield_spot"]
@@ -73,20 +73,6 @@ RULES = {
 _GO, _WAIT = "go", "wait"
 
 
-def _disc_closed(free: np.ndarray, r: int, c: int, radius_cells: float) -> np.ndarray:
-    """A copy of ``free`` with the cells whose centres lie within ``radius_cells`` of cell ``(r, c)``'s
-    centre closed."""
-    out = free.copy()
-    k = int(math.ceil(radius_cells))
-    r0, r1 = max(0, r - k), min(free.shape[0], r + k + 1)
-    c0, c1 = max(0, c - k), min(free.shape[1], c + k + 1)
-    if r0 >= r1 or c0 >= c1:  # the disc lies outside the grid
-        return out
-    rr, cc = np.ogrid[r0:r1, c0:c1]
-    out[r0:r1, c0:c1] &= (rr - r) ** 2 + (cc - c) ** 2 > radius_cells * radius_cells
-    return out
-
-
 def cut_off(person_free: np.ndarray, person_cell, robot_cell, block_cells: float) -> int:
     """How many cells of ``person_free`` outside the robot's disc (radius ``block_cells`` round
     ``robot_cell``) a person in ``person_cell`` cannot walk to (8-connected) while the robot stands
@@ -94,7 +80,8 @@ def cut_off(person_free: np.ndarray, person_cell, robot_cell, block_cells: float
     person's own cell is closed."""
     from scipy import ndimage
 
-    mask = _disc_closed(person_free, int(robot_cell[0]), int(robot_cell[1]), block_cells)
+    robot = disc_mask(person_free.shape, [robot_cell[0] + 0.5], [robot_cell[1] + 0.5], block_cells)
+    mask = person_free & ~robot
     pr, pc = int(person_cell[0]), int(person_cell[1])
     total = int(np.count_nonzero(mask))
     if not mask[pr, pc]:
@@ -148,7 +135,6 @@ class GiveWay:
         self._gw_phase = None
         self._gw_t0 = -math.inf
         self._gw_last = -math.inf
-        self._gw_person_free = None
         self.give_ways = 0
 
     def _give_way_active(self) -> bool:
@@ -176,17 +162,17 @@ class GiveWay:
         self._gw_last = t  # tried: not again within the cooldown, found or not
         cm = self._costmap
         g = cm.grid
-        if self._gw_person_free is None:  # where a person's centre may be: off the walls by its radius
-            self._gw_person_free = cm.static_dist >= p["person_radius"]
-        pcell = nearest_free(self._gw_person_free, g.world_to_cell(np.asarray(person, dtype=np.float64)),
+        person_free = cm.static_dist >= p["person_radius"]  # where a person's centre may be
+        pcell = nearest_free(person_free, g.world_to_cell(np.asarray(person, dtype=np.float64)),
                              int(math.ceil(0.3 / g.resolution)))
         occ = cm.combined(t)
-        start, snapped_xy = self._start(~occ, pose)
+        free = ~occ
+        start, snapped_xy = self._start(free, pose)
         if start is None or pcell is None:
             return False
         keep = p["give_way_keep_off"]
         spot = yield_spot(
-            ~occ, start, self._gw_person_free, pcell, g.resolution,
+            free, start, person_free, pcell, g.resolution,
             block_radius=self.robot_radius + p["person_radius"] + p["give_way_clearance"],
             keep_off=self.robot_radius + p["person_radius"] + 0.2 if keep is None else keep,
             reach=p["give_way_reach"], step=p["give_way_step"], window=p["give_way_window"],

@@ -64,6 +64,8 @@ _NON_NEGATIVE = (
     "yield_pause",
     "give_up_after",
 )
+#: the parameters among those that count events (whole numbers)
+_COUNTS = ("give_up_after",)
 
 
 @dataclass
@@ -146,7 +148,7 @@ class SocialForceParams:
             if k in positive:
                 check_number(f"social force parameter {k!r}", v, minimum=0, strict=True)
             elif k in _NON_NEGATIVE:
-                check_number(f"social force parameter {k!r}", v, minimum=0, integer=k == "give_up_after")
+                check_number(f"social force parameter {k!r}", v, minimum=0, integer=k in _COUNTS)
             else:
                 check_number(f"social force parameter {k!r}", v)
         if not self.robot_slow_distance > self.robot_stop_distance:

@@ -167,6 +167,7 @@ from astarlab.evaluation.paper import PUBLISHED_FILE as PUBLISHED_FILE
 from astarlab.evaluation.paper import SAFETY_MARGINS as SAFETY_MARGINS
 from astarlab.evaluation.paper import TRACKERS as TRACKERS
 from astarlab.evaluation.paper import paper_dynamic as paper_dynamic
+from astarlab.evaluation.paper import paper_erosion_kernels as paper_erosion_kernels
 from astarlab.evaluation.paper import paper_margin_sweep as paper_margin_sweep
 from astarlab.evaluation.paper import paper_optimum_ratios as paper_optimum_ratios
 from astarlab.evaluation.paper import paper_table1 as paper_table1

@@ -178,6 +178,7 @@ def paper_table1(grid=None, pair=None, robot_radius: float | None = None) -> tup
     opt = _optimum(inflated, sc, gc)
     paths, rows = _table1_layer_rows(inflated, a, opt, pub)
     rows += _table1_extra_rows(inflated, sc, gc, a.length, opt)
+    rows += _table1_square_rows(grid.inflate(rr, shape="square"), sc, gc)
     lo, hi = inflection_range(inflated, sc, gc)
     title = f"Table 1: {start} -> {goal}"
     table = Table(rows, list(_T1_HEADERS), _T1_HEADERS, title=title, formats=_T1_FORMATS)
@@ -233,6 +234,50 @@ def _table1_extra_rows(inflated, sc, gc, base_len: float, opt: float) -> list[di
                                inflated.cell_to_world(imp[-1]), base_len, opt, None))  # fmt: skip
         extra[-1]["path"] = "extra: " + extra[-1]["path"]
     return extra
+
+
+def _table1_square_rows(square, sc, gc) -> list[dict]:
+    """A* and its loop optimization on the map eroded with a square kernel (``shape="square"``),
+    each against that map's own A* length and any-angle optimum."""
+    from astarlab.planners import plan
+
+    a = plan(square, sc, gc, method="astar")
+    if not a.found:
+        return []
+    opt = _optimum(square, sc, gc)
+    imp = _layers_of(square, a.cells)
+    return [_path_row("extra: square-eroded map, traditional A*", a.points, a.length, opt, None),
+            _path_row(f"extra: square-eroded map, improved ({len(imp)} it.)", square.cell_to_world(imp[-1]),
+                      a.length, opt, None)]  # fmt: skip
+
+
+def paper_erosion_kernels(grid=None, robot_radius: float = 0.2) -> Table:
+    """Every Table 2 pair: inflection points of the A*, improved and any-angle optimal paths on the lab
+    map eroded by the robot radius with a disc (ours) and with a square kernel (image erosion)."""
+    from astarlab.planners import any_angle_shortest_path, path_metrics, plan
+
+    grid = lab_grid() if grid is None else grid
+    maps = {shape: grid.inflate(float(robot_radius), shape=shape) for shape in ("disc", "square")}
+    rows = []
+    for p, (s, g) in enumerate(TABLE2_PAIRS):
+        row = {"pair": str(p + 1)}
+        for shape, m in maps.items():
+            sc, gc = (tuple(int(v) for v in m.world_to_cell(q)) for q in (s, g))
+            opt = any_angle_shortest_path(m, sc, gc)
+            imp = plan(m, sc, gc, method="improved")
+            for key, res in (("astar", plan(m, sc, gc, method="astar")), ("improved", imp), ("optimum", opt)):
+                infl = path_metrics(res.points)["inflection_points"] if res.found else math.nan
+                row[f"{shape}_{key}"] = infl
+            row[f"{shape}_ratio"] = imp.length / opt.length if imp.found and opt.found else math.nan
+        rows.append(row)
+    headers = {"pair": "pair"}
+    for shape in ("disc", "square"):
+        headers.update({f"{shape}_astar": f"{shape}: A* infl.",
+                        f"{shape}_improved": f"{shape}: improved infl.",
+                        f"{shape}_optimum": f"{shape}: optimum infl.",
+                        f"{shape}_ratio": f"{shape}: improved ÷ opt."})  # fmt: skip
+    fmt = {k: ".4f" for k in headers if k.endswith("_ratio")}
+    return Table(rows, list(headers), headers, title="inflection points by erosion kernel", formats=fmt)
 
 
 def paper_optimum_ratios(grid=None, robot_radius: float = 0.2) -> Table:

@@ -176,6 +176,44 @@ def test_inflate_equals_brute_force_disc(occ, radius, res):
     assert np.array_equal(g.inflate(radius * res).occupied, _brute_inflate(occ, radius))
 
 
+def _brute_inflate_square(occ: np.ndarray, radius_cells: float) -> np.ndarray:
+    out = occ.copy()
+    rr, cc = np.nonzero(occ)
+    h, w = occ.shape
+    for r in range(h):
+        for c in range(w):
+            if len(rr) and np.min(np.maximum(abs(rr - r), abs(cc - c))) <= radius_cells + 1e-9:
+                out[r, c] = True
+    return out
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(
+    occ=st.integers(0, 2**30).map(lambda s: np.random.default_rng(s).random((9, 11)) < 0.08),
+    radius=st.sampled_from([0.0, 0.5, 1.0, 1.5, math.sqrt(2), 2.0, 2.3, 3.0]),
+    res=st.sampled_from([1.0, 0.05, 0.025]),
+)
+def test_inflate_square_equals_brute_force_chebyshev(occ, radius, res):
+    g = OccupancyGrid.from_array(occ, resolution=res)
+    sq = g.inflate(radius * res, shape="square").occupied
+    assert np.array_equal(sq, _brute_inflate_square(occ, radius))
+    assert (sq >= g.inflate(radius * res).occupied).all()  # the square holds the disc
+
+
+def test_inflate_square_keeps_corners_square_and_refuses_bad_shapes():
+    occ = np.zeros((9, 9), dtype=bool)
+    occ[4, 4] = True
+    g = OccupancyGrid.from_array(occ, resolution=0.5)
+    sq = g.inflate(1.0, shape="square").occupied
+    assert sq[2:7, 2:7].all() and sq.sum() == 25  # a 5 x 5 block: corners included
+    assert not g.inflate(1.0).occupied[2, 2]  # the disc rounds that corner off
+    msg = r"inflation shape must be one of the valid shapes: \['disc', 'square'\], got 'round'"
+    with pytest.raises(ValueError, match=msg):
+        g.inflate(1.0, shape="round")
+    with pytest.raises(ValueError, match="precomputed distance field is Euclidean"):
+        g.inflate(1.0, shape="square", distance=g.distance_field())
+
+
 def test_distance_field_matches_brute_force():
     rng = np.random.default_rng(3)
     occ = rng.random((12, 9)) < 0.1

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from astarlab import evaluate as ev
-from astarlab.planners import OccupancyGrid, line_of_sight, path_metrics
+from astarlab.planners import OccupancyGrid, any_angle_shortest_path, line_of_sight, path_metrics
 from astarlab.planners.analysis import four_connected_path, inflection_range
 
 PAPER_MD = Path(__file__).resolve().parents[1].parent / "shared" / "paper" / "README.md"
@@ -347,3 +347,21 @@ def test_paper_table1_has_the_published_columns_and_the_optimum():
     assert sum(r["path"].startswith("extra: weighted A*") for r in table.rows) == 4
     lo, hi = info["inflection_range"]
     assert lo <= rows["traditional A*"]["inflection_points"] <= hi
+    assert sum(r["path"].startswith("extra: square-eroded map") for r in table.rows) == 2
+
+
+def test_erosion_kernel_square_corner_is_one_bend_the_disc_rounds_it_into_several():
+    # one block, the start below-left of it, the goal above-right: the shortest way bends round one corner
+    occ = np.zeros((40, 40), dtype=bool)
+    occ[15:25, 15:25] = True
+    grid = OccupancyGrid.from_array(occ, resolution=0.05)
+    bends = {}
+    for shape in ("disc", "square"):
+        res = any_angle_shortest_path(grid.inflate(0.2, shape=shape), (8, 6), (32, 34))
+        bends[shape] = path_metrics(res.points)["inflection_points"]
+    assert bends["square"] == 1 and bends["disc"] >= 2
+    table = ev.paper_erosion_kernels()
+    assert len(table.rows) == 5
+    for r in table.rows:  # the lab: the same on every Table 2 pair, and both improved paths near optimal
+        assert r["square_optimum"] <= r["disc_optimum"]
+        assert 1.0 - 1e-9 <= r["disc_ratio"] <= 1.02 and 1.0 - 1e-9 <= r["square_ratio"] <= 1.02

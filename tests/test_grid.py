@@ -154,14 +154,19 @@ def test_movingai_shared_maps_load():
         assert 0 < g.occupied.mean() < 1
 
 
-def _brute_inflate(occ: np.ndarray, radius_cells: float) -> np.ndarray:
+def _brute_inflate(occ: np.ndarray, radius_cells: float, square: bool = False) -> np.ndarray:
+    """Every cell within radius_cells of an occupied cell's centre: Euclidean, or Chebyshev if square."""
     out = occ.copy()
     rr, cc = np.nonzero(occ)
     h, w = occ.shape
     for r in range(h):
         for c in range(w):
-            if len(rr) and np.min((rr - r) ** 2 + (cc - c) ** 2) <= radius_cells**2 + 1e-9:
-                out[r, c] = True
+            if not len(rr):
+                continue
+            if square:
+                out[r, c] |= np.min(np.maximum(abs(rr - r), abs(cc - c))) <= radius_cells + 1e-9
+            else:
+                out[r, c] |= np.min((rr - r) ** 2 + (cc - c) ** 2) <= radius_cells**2 + 1e-9
     return out
 
 
@@ -176,17 +181,6 @@ def test_inflate_equals_brute_force_disc(occ, radius, res):
     assert np.array_equal(g.inflate(radius * res).occupied, _brute_inflate(occ, radius))
 
 
-def _brute_inflate_square(occ: np.ndarray, radius_cells: float) -> np.ndarray:
-    out = occ.copy()
-    rr, cc = np.nonzero(occ)
-    h, w = occ.shape
-    for r in range(h):
-        for c in range(w):
-            if len(rr) and np.min(np.maximum(abs(rr - r), abs(cc - c))) <= radius_cells + 1e-9:
-                out[r, c] = True
-    return out
-
-
 @settings(max_examples=40, deadline=None, derandomize=True)
 @given(
     occ=st.integers(0, 2**30).map(lambda s: np.random.default_rng(s).random((9, 11)) < 0.08),
@@ -196,7 +190,7 @@ def _brute_inflate_square(occ: np.ndarray, radius_cells: float) -> np.ndarray:
 def test_inflate_square_equals_brute_force_chebyshev(occ, radius, res):
     g = OccupancyGrid.from_array(occ, resolution=res)
     sq = g.inflate(radius * res, shape="square").occupied
-    assert np.array_equal(sq, _brute_inflate_square(occ, radius))
+    assert np.array_equal(sq, _brute_inflate(occ, radius, square=True))
     assert (sq >= g.inflate(radius * res).occupied).all()  # the square holds the disc
 
 

@@ -178,7 +178,7 @@ def paper_table1(grid=None, pair=None, robot_radius: float | None = None) -> tup
     opt = _optimum(inflated, sc, gc)
     paths, rows = _table1_layer_rows(inflated, a, opt, pub)
     rows += _table1_extra_rows(inflated, sc, gc, a.length, opt)
-    rows += _table1_square_rows(grid.inflate(rr, shape="square"), sc, gc)
+    rows += _table1_square_rows(grid.inflate(rr, kernel="square"), sc, gc)
     lo, hi = inflection_range(inflated, sc, gc)
     title = f"Table 1: {start} -> {goal}"
     table = Table(rows, list(_T1_HEADERS), _T1_HEADERS, title=title, formats=_T1_FORMATS)
@@ -237,7 +237,7 @@ def _table1_extra_rows(inflated, sc, gc, base_len: float, opt: float) -> list[di
 
 
 def _table1_square_rows(square, sc, gc) -> list[dict]:
-    """A* and its loop optimization on the map eroded with a square kernel (``shape="square"``),
+    """A* and its loop optimization on the map eroded with a square kernel (``kernel="square"``),
     each against that map's own A* length and any-angle optimum."""
     from astarlab.planners import plan
 
@@ -255,27 +255,28 @@ def paper_erosion_kernels(grid=None, robot_radius: float = 0.2) -> Table:
     """Every Table 2 pair: inflection points of the A*, improved and any-angle optimal paths on the lab
     map eroded by the robot radius with a disc (ours) and with a square kernel (image erosion)."""
     from astarlab.planners import any_angle_shortest_path, path_metrics, plan
+    from astarlab.planners.grid import INFLATION_KERNELS
 
     grid = lab_grid() if grid is None else grid
-    maps = {shape: grid.inflate(float(robot_radius), shape=shape) for shape in ("disc", "square")}
+    maps = {k: grid.inflate(float(robot_radius), kernel=k) for k in INFLATION_KERNELS}
     rows = []
     for p, (s, g) in enumerate(TABLE2_PAIRS):
         row = {"pair": str(p + 1)}
-        for shape, m in maps.items():
+        for kernel, m in maps.items():
             sc, gc = (tuple(int(v) for v in m.world_to_cell(q)) for q in (s, g))
             opt = any_angle_shortest_path(m, sc, gc)
             imp = plan(m, sc, gc, method="improved")
             for key, res in (("astar", plan(m, sc, gc, method="astar")), ("improved", imp), ("optimum", opt)):
                 infl = path_metrics(res.points)["inflection_points"] if res.found else math.nan
-                row[f"{shape}_{key}"] = infl
-            row[f"{shape}_ratio"] = imp.length / opt.length if imp.found and opt.found else math.nan
+                row[f"{kernel}_{key}"] = infl
+            row[f"{kernel}_ratio"] = imp.length / opt.length if imp.found and opt.found else math.nan
         rows.append(row)
     headers = {"pair": "pair"}
-    for shape in ("disc", "square"):
-        headers.update({f"{shape}_astar": f"{shape}: A* infl.",
-                        f"{shape}_improved": f"{shape}: improved infl.",
-                        f"{shape}_optimum": f"{shape}: optimum infl.",
-                        f"{shape}_ratio": f"{shape}: improved ÷ opt."})  # fmt: skip
+    for kernel in maps:
+        headers.update({f"{kernel}_astar": f"{kernel}: A* infl.",
+                        f"{kernel}_improved": f"{kernel}: improved infl.",
+                        f"{kernel}_optimum": f"{kernel}: optimum infl.",
+                        f"{kernel}_ratio": f"{kernel}: improved ÷ opt."})  # fmt: skip
     fmt = {k: ".4f" for k in headers if k.endswith("_ratio")}
     return Table(rows, list(headers), headers, title="inflection points by erosion kernel", formats=fmt)
 

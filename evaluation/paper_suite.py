@@ -262,7 +262,7 @@ def _md_table1(p: dict) -> list[str]:
         "Euclidean disc of the robot's radius, the configuration-space obstacle of a round robot, and it",
         "rounds every convex corner into a polygon with a vertex in each cell: the any-angle optimum round",
         "such a corner bends at several of them, so the optimum itself has many inflection points. Image",
-        "erosion with a square kernel (`OccupancyGrid.inflate(..., shape=\"square\")`, Chebyshev distance)",
+        "erosion with a square kernel (`OccupancyGrid.inflate(..., kernel=\"square\")`, Chebyshev distance)",
         "keeps corners square, at the price of growing them diagonally by up to sqrt 2 times the radius.",
         "Table 1's square-eroded rows are measured against that map's own A* and any-angle optimum. The",
         "tables and the agents keep the disc; the kernel only shows how much an inflection count owes to it.",

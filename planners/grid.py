@@ -29,12 +29,12 @@ import numpy as np
 
 from . import _mapfiles as MF
 from ._mapfiles import GridFormatError
-from .checks import check_number
+from .checks import check_choice, check_number
 
-__all__ = ["INFLATION_SHAPES", "GridFormatError", "OccupancyGrid"]
+__all__ = ["INFLATION_KERNELS", "GridFormatError", "OccupancyGrid"]
 
-#: The shapes :meth:`OccupancyGrid.inflate` grows obstacles by.
-INFLATION_SHAPES = ("disc", "square")
+#: The kernels :meth:`OccupancyGrid.inflate` grows obstacles by.
+INFLATION_KERNELS = ("disc", "square")
 
 # Moving AI terrain characters (movingai.com benchmark formats).
 _MOVINGAI_PASSABLE = frozenset(".GS")
@@ -320,31 +320,29 @@ class OccupancyGrid:
         return ndimage.distance_transform_edt(~self.occupied) * self.resolution
 
     def inflate(self, radius_m: float, *, distance: np.ndarray | None = None,
-                shape: str = "disc") -> OccupancyGrid:
+                kernel: str = "disc") -> OccupancyGrid:
         """The paper's "binarized and corroded" map: grow obstacles by ``radius_m``.
 
-        ``shape="disc"`` (the default): every cell whose centre lies within ``radius_m``
+        ``kernel="disc"`` (the default): every cell whose centre lies within ``radius_m``
         (inclusive) of the centre of an occupied cell becomes occupied -- an exact Euclidean
         disc, via the distance transform; the configuration-space obstacle of a round robot.
-        ``shape="square"``: within ``radius_m`` along both axes (the Chebyshev distance, via the
+        ``kernel="square"``: within ``radius_m`` along both axes (the Chebyshev distance, via the
         chessboard distance transform) -- what eroding the free space with a square kernel
         gives, as image-processing tools do by default. It grows corners diagonally by up to
         sqrt(2) times the radius; its corners stay square, where the disc rounds them into
-        polygons whose every vertex is a path vertex round them. ``radius_m = 0`` returns a
-        copy. The ``unknown`` mask is kept. ``distance`` may pass this grid's
-        :meth:`distance_field` when the caller already has it (disc only), so the transform is
-        not computed twice.
+        polygons of cell-sized facets, at each of which a path hugging the corner bends.
+        ``radius_m = 0`` returns a copy. The ``unknown`` mask is kept. ``distance`` may pass
+        this grid's :meth:`distance_field` when the caller already has it (disc only), so the
+        transform is not computed twice.
         """
-        from .checks import check_choice
-
         radius_m = check_number("inflation radius", radius_m, minimum=0)
-        check_choice("inflation shape", shape, INFLATION_SHAPES, what="shapes")
-        if distance is not None and shape != "disc":
-            raise ValueError(f"a precomputed distance field is Euclidean: it cannot inflate shape {shape!r}")
+        check_choice("inflation kernel", kernel, INFLATION_KERNELS, what="kernels")
+        if distance is not None and kernel != "disc":
+            raise ValueError(f"a precomputed distance field is Euclidean: it cannot serve kernel {kernel!r}")
         out = self.copy()
         if radius_m == 0 or not self.occupied.any():
             return out
-        if shape == "square":
+        if kernel == "square":
             from scipy import ndimage
 
             steps = ndimage.distance_transform_cdt(~self.occupied, metric="chessboard")

@@ -189,7 +189,7 @@ def test_inflate_equals_brute_force_disc(occ, radius, res):
 )
 def test_inflate_square_equals_brute_force_chebyshev(occ, radius, res):
     g = OccupancyGrid.from_array(occ, resolution=res)
-    sq = g.inflate(radius * res, shape="square").occupied
+    sq = g.inflate(radius * res, kernel="square").occupied
     assert np.array_equal(sq, _brute_inflate(occ, radius, square=True))
     assert (sq >= g.inflate(radius * res).occupied).all()  # the square holds the disc
 
@@ -198,14 +198,14 @@ def test_inflate_square_keeps_corners_square_and_refuses_bad_shapes():
     occ = np.zeros((9, 9), dtype=bool)
     occ[4, 4] = True
     g = OccupancyGrid.from_array(occ, resolution=0.5)
-    sq = g.inflate(1.0, shape="square").occupied
+    sq = g.inflate(1.0, kernel="square").occupied
     assert sq[2:7, 2:7].all() and sq.sum() == 25  # a 5 x 5 block: corners included
     assert not g.inflate(1.0).occupied[2, 2]  # the disc rounds that corner off
-    msg = r"inflation shape must be one of the valid shapes: \['disc', 'square'\], got 'round'"
+    msg = r"inflation kernel must be one of the valid kernels: \['disc', 'square'\], got 'round'"
     with pytest.raises(ValueError, match=msg):
-        g.inflate(1.0, shape="round")
+        g.inflate(1.0, kernel="round")
     with pytest.raises(ValueError, match="precomputed distance field is Euclidean"):
-        g.inflate(1.0, shape="square", distance=g.distance_field())
+        g.inflate(1.0, kernel="square", distance=g.distance_field())
 
 
 def test_distance_field_matches_brute_force():

@@ -356,9 +356,9 @@ def test_erosion_kernel_square_corner_is_one_bend_the_disc_rounds_it_into_severa
     occ[15:25, 15:25] = True
     grid = OccupancyGrid.from_array(occ, resolution=0.05)
     bends = {}
-    for shape in ("disc", "square"):
-        res = any_angle_shortest_path(grid.inflate(0.2, shape=shape), (8, 6), (32, 34))
-        bends[shape] = path_metrics(res.points)["inflection_points"]
+    for kernel in ("disc", "square"):
+        res = any_angle_shortest_path(grid.inflate(0.2, kernel=kernel), (8, 6), (32, 34))
+        bends[kernel] = path_metrics(res.points)["inflection_points"]
     assert bends["square"] == 1 and bends["disc"] >= 2
     table = ev.paper_erosion_kernels()
     assert len(table.rows) == 5

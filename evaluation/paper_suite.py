@@ -260,10 +260,11 @@ def _md_table1(p: dict) -> list[str]:
         "**The erosion kernel** (Table 1's last two rows and the table below): the paper erodes its map",
         "before planning (obstacles grown) but does not say with which kernel. Ours is the exact",
         "Euclidean disc of the robot's radius, the configuration-space obstacle of a round robot, and it",
-        "rounds every convex corner into a polygon with a vertex in each cell: the any-angle optimum round",
-        "such a corner bends at several of them, so the optimum itself has many inflection points. Image",
-        "erosion with a square kernel (`OccupancyGrid.inflate(..., kernel=\"square\")`, Chebyshev distance)",
-        "keeps corners square, at the price of growing them diagonally by up to sqrt 2 times the radius.",
+        "rounds every convex corner into a polygon of cell-sized facets: the any-angle optimum round such",
+        "a corner bends at several of them, so the optimum itself has many inflection points. Erosion",
+        "with a square kernel (OpenCV's `erode` default is a 3 x 3 square; `OccupancyGrid.inflate(...,",
+        "kernel=\"square\")`, Chebyshev distance) keeps corners square, at the price of growing them",
+        "diagonally by up to sqrt 2 times the radius.",
         "Table 1's square-eroded rows are measured against that map's own A* and any-angle optimum. The",
         "tables and the agents keep the disc; the kernel only shows how much an inflection count owes to it.",
         "",
@@ -509,13 +510,11 @@ def suite_paper(
     goals = paper_goals(ratios, parts["table2"]["stop_and_turn"], {t: (t3[t], sweep[t][1]) for t in TRACKERS},
                         wall, complete=not quick)  # fmt: skip
     md = _paper_markdown({**parts, "table1": t1, "t1info": t1info, "ratios": ratios, "kernels": kernels,
-                          "goals": goals,
-                          "quick": quick, "seed": seed, "wall_s": wall,
+                          "goals": goals, "quick": quick, "seed": seed, "wall_s": wall,
                           "default_margin": plan["default_margin"],
                           "person_note": _person_note(person_reacts)})  # fmt: skip
     md += errors_markdown(rows)
     _paper_write(out, md, rows, lambda d: _paper_figures(d, results, t1info, grid, cross_grid, plan))
     return {"out": out, "markdown": md, "table1": t1, "ratios": ratios, "kernels": kernels,
-            "table2": parts["table2"],
-            "table3": t3, "margins": {t: s for t, (s, _) in sweep.items()}, "dynamic": parts["dynamic"],
-            "goals": goals, "episodes": rows, "wall_s": wall}  # fmt: skip
+            "table2": parts["table2"], "table3": t3, "margins": {t: s for t, (s, _) in sweep.items()},
+            "dynamic": parts["dynamic"], "goals": goals, "episodes": rows, "wall_s": wall}  # fmt: skip

@@ -328,7 +328,7 @@ class OccupancyGrid:
         disc, via the distance transform; the configuration-space obstacle of a round robot.
         ``kernel="square"``: within ``radius_m`` along both axes (the Chebyshev distance, via the
         chessboard distance transform) -- what eroding the free space with a square kernel
-        gives, as image-processing tools do by default. It grows corners diagonally by up to
+        gives (OpenCV's ``erode`` default is a 3 x 3 square). It grows corners diagonally by up to
         sqrt(2) times the radius; its corners stay square, where the disc rounds them into
         polygons of cell-sized facets, at each of which a path hugging the corner bends.
         ``radius_m = 0`` returns a copy. The ``unknown`` mask is kept. ``distance`` may pass

@@ -5,7 +5,7 @@ iterative optimization), ``"astar"`` or ``"theta_star"`` -- the method of
 :func:`astarlab.planners.plan` used for the first plan and for every replan.
 
 **At reset** the agent plans on the static map inflated by ``robot_radius + safety_margin``
-(the paper's "binarized and corroded" map; the margin defaults to 0.1 m) from the localized
+(the paper's "binarized and corroded" map; the margin defaults to 0.05 m) from the localized
 pose to the goal. If the pose's cell lies inside the inflation (the robot may start closer
 than the margin to a wall), the start is snapped to the nearest free inflated cell within
 ``snap_radius`` and the path begins with the straight segment pose -> that cell; the goal is
@@ -169,7 +169,7 @@ class PlannerAgent(ModeDecision, GiveWay, RoutePlanning, Agent):
     name = "planner"
     PARAMS: ClassVar[dict[str, Any]] = {
         "method": "improved",
-        "safety_margin": 0.1,
+        "safety_margin": 0.05,
         "snap_radius": 0.6,
         "plan_kwargs": None,
         "tracker": "pure_pursuit",

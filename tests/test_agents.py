@@ -472,7 +472,7 @@ def test_table2_stop_and_turn_improved_astar_turns_less_than_astar():
 # ============================================================ static clearance while driving
 @pytest.mark.parametrize("tracker", ["pure_pursuit", "stop_and_turn"])
 def test_driven_static_clearance_keeps_the_safety_margin_on_table2(tracker):
-    # Planned with robot_radius + safety_margin (0.1 m); the driven robot must keep at least
+    # Planned with robot_radius + safety_margin; the driven robot must keep at least
     # safety_margin - 0.02 m between its surface and the walls (no corner cutting).
     from astarlab.envs.scenarios import TABLE2_PAIRS
 
@@ -489,7 +489,7 @@ def test_driven_static_clearance_keeps_the_safety_margin_on_table2(tracker):
             if term or trunc:
                 break
         assert info["outcome"] == "success", (k, info["outcome"])
-        assert d_min >= 0.1 - 0.02, (k, d_min)
+        assert d_min >= agent.params["safety_margin"] - 0.02, (k, d_min)
 
 
 # ============================================================ flat observations

@@ -181,7 +181,7 @@ def test_the_standing_routes_agent_way_keeps_its_clearance():
         return dist[cells[:, 0], cells[:, 1]].min()
 
     for k, (a, b) in enumerate(STANDING_ROUTES):
-        for inflation in (None, 0.3):  # APF; the default margin: the straight segment
+        for inflation in (None, 0.3):  # APF; a 0.1 m margin (and so the default 0.05 m): the segment
             assert np.array_equal(standing_route(k, inflation), np.array([a, b], dtype=float))
     straight = np.array(STANDING_ROUTES[1], dtype=float)
     assert clearance(straight) < 0.55 - grid.resolution
@@ -203,7 +203,7 @@ def test_standing_routes_are_free_straight_lines_with_the_person_at_the_midpoint
 
     grid = crossing_map()
     dist = grid.distance_field()
-    inflated = grid.inflate(0.3)  # robot radius + default safety margin
+    inflated = grid.inflate(0.3)  # robot radius + a 0.1 m margin (more than the default 0.05 m)
     for k, (s, g) in enumerate(STANDING_ROUTES):
         start, goal, humans = standing_person(k)
         assert start[:2] == s and goal == g

@@ -470,14 +470,16 @@ def test_table2_stop_and_turn_improved_astar_turns_less_than_astar():
 
 
 # ============================================================ static clearance while driving
+@pytest.mark.parametrize("margin", [None, 0.1])  # the default (0.05 m), and the default until session 14
 @pytest.mark.parametrize("tracker", ["pure_pursuit", "stop_and_turn"])
-def test_driven_static_clearance_keeps_the_safety_margin_on_table2(tracker):
+def test_driven_static_clearance_keeps_the_safety_margin_on_table2(tracker, margin):
     # Planned with robot_radius + safety_margin; the driven robot must keep at least
     # safety_margin - 0.02 m between its surface and the walls (no corner cutting).
     from astarlab.envs.scenarios import TABLE2_PAIRS
 
     env = _make_env(scenario="lab", max_episode_seconds=60.0)
-    agent = make_agent("improved_astar", env, tracker=tracker)
+    extra = {} if margin is None else {"safety_margin": margin}
+    agent = make_agent("improved_astar", env, tracker=tracker, **extra)
     for k, (s, g) in enumerate(TABLE2_PAIRS):
         options = {"start": (s[0], s[1], math.atan2(g[1] - s[1], g[0] - s[0])), "goal": g, "humans": []}
         obs, info = env.reset(options=options)

@@ -236,11 +236,19 @@ def _table1_extra_rows(inflated, sc, gc, base_len: float, opt: float) -> list[di
     return extra
 
 
+def _ends_free(grid, *cells) -> bool:
+    """Whether every cell lies on ``grid`` and is free (a search from an occupied cell is an error)."""
+    return all(grid.in_bounds(c) and not grid.occupied[c] for c in cells)
+
+
 def _table1_square_rows(square, sc, gc) -> list[dict]:
     """A* and its loop optimization on the map eroded with a square kernel (``kernel="square"``),
-    each against that map's own A* length and any-angle optimum."""
+    each against that map's own A* length and any-angle optimum; none if the square's larger
+    diagonal growth covers the start or the goal."""
     from astarlab.planners import plan
 
+    if not _ends_free(square, sc, gc):
+        return []
     a = plan(square, sc, gc, method="astar")
     if not a.found:
         return []
@@ -264,6 +272,9 @@ def paper_erosion_kernels(grid=None, robot_radius: float = 0.2) -> Table:
         row = {"pair": str(p + 1)}
         for kernel, m in maps.items():
             sc, gc = (tuple(int(v) for v in m.world_to_cell(q)) for q in (s, g))
+            if not _ends_free(m, sc, gc):  # the pair's start or goal lies in this kernel's growth
+                row.update({f"{kernel}_{key}": math.nan for key in ("astar", "improved", "optimum", "ratio")})
+                continue
             opt = any_angle_shortest_path(m, sc, gc)
             imp = plan(m, sc, gc, method="improved")
             for key, res in (("astar", plan(m, sc, gc, method="astar")), ("improved", imp), ("optimum", opt)):

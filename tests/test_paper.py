@@ -350,6 +350,18 @@ def test_paper_table1_has_the_published_columns_and_the_optimum():
     assert sum(r["path"].startswith("extra: square-eroded map") for r in table.rows) == 2
 
 
+def test_table1_leaves_out_the_square_rows_when_the_square_growth_covers_the_start():
+    occ = np.zeros((60, 60), dtype=bool)
+    occ[20:40, 20:40] = True
+    grid = OccupancyGrid.from_array(occ, resolution=0.05)
+    start = (1.025 - 0.2, 1.025 - 0.2)  # 0.2 m off the block's corner cell along both axes: 0.28 m away
+    cell = tuple(int(v) for v in grid.world_to_cell(start))
+    assert not grid.inflate(0.2).occupied[cell] and grid.inflate(0.2, kernel="square").occupied[cell]
+    table, _ = ev.paper_table1(grid, pair=(start, (2.8, 2.8)), robot_radius=0.2)
+    assert table.rows[0]["path"] == "traditional A*"
+    assert not any(r["path"].startswith("extra: square-eroded map") for r in table.rows)
+
+
 def test_erosion_kernel_square_corner_is_one_bend_the_disc_rounds_it_into_several():
     # one block, the start below-left of it, the goal above-right: the shortest way bends round one corner
     occ = np.zeros((40, 40), dtype=bool)

@@ -3,7 +3,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 
 import numpy as np
 
@@ -56,6 +59,30 @@ class Interrupted(BaseException):
         super().__init__(name)
         self.code = code
         self.name = name
+
+
+#: The signals :func:`signals_deferred` holds back (the two that stop a run).
+DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def signals_deferred():
+    """Hold SIGINT and SIGTERM back for the ``with`` body and deliver them (to the handlers that were in
+    place) as it ends, so a few statements that must happen together -- an episode stored in memory *and*
+    appended to the journal -- are never split by an interrupt. In a thread other than the main one (no
+    Python signal handler runs there) the body simply runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    previous = {s: signal.signal(s, lambda signum, frame: pending.append(signum)) for s in DEFERRED_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)  # None: set outside Python
+        for s in dict.fromkeys(pending):
+            signal.raise_signal(s)
 
 
 class OutputError(RuntimeError):

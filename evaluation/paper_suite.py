@@ -13,7 +13,7 @@ import numpy as np
 from astarlab.agents.registry import agent_defaults
 from astarlab.envs.scenarios import STANDING_ROUTES, TABLE2_PAIRS, standing_person
 
-from .common import EvaluationError, Interrupted, OutputError, nan_float
+from .common import EvaluationError, Interrupted, OutputError, nan_float, signals_deferred
 from .episodes import env_human_radius, env_robot_radius, episode_seed, make_env, parse_agent, scenario_config
 from .journal import JOURNAL_NAME
 from .output import Staging
@@ -427,8 +427,9 @@ def _paper_execute(out: Path, tasks: list[Task], meta: dict, opts: dict) -> list
     journal, results = open_journal(out, meta, opts["resume"], PAPER_RESUME_KEYS)
 
     def record(task: Task, row: dict, traj: dict) -> None:
-        results[task.order] = (row, traj)
-        journal.append(task.order, row, traj)
+        with signals_deferred():  # an interrupt never leaves the run in one of the two only
+            results[task.order] = (row, traj)
+            journal.append(task.order, row, traj)
 
     try:
         execute([t for t in tasks if t.order not in results], opts["workers"], opts["progress"], desc="paper",

@@ -13,7 +13,15 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from .common import DEFAULT_AGENTS, EPISODE_COLUMNS, SCENARIOS, EvaluationError, Interrupted, OutputError
+from .common import (
+    DEFAULT_AGENTS,
+    EPISODE_COLUMNS,
+    SCENARIOS,
+    EvaluationError,
+    Interrupted,
+    OutputError,
+    signals_deferred,
+)
 from .episodes import (
     AgentSpec,
     agent_names,
@@ -434,9 +442,10 @@ def _run_journaled(tasks: list[Task], out, cfg: dict, meta: dict, plots: bool, o
     import scipy.stats  # noqa: F401 -- the summary needs it; loaded now, an interrupt's write is quick
 
     def record(task: Task, row: dict, traj: dict) -> None:
-        results[task.order] = (row, traj)
-        if journal is not None:
-            journal.append(task.order, row, traj)
+        with signals_deferred():  # an interrupt never leaves the episode in one of the two only
+            results[task.order] = (row, traj)
+            if journal is not None:
+                journal.append(task.order, row, traj)
 
     try:
         execute(todo, opts["workers"], opts["progress"], desc=f"{meta['suite'] or meta['scenario']}",

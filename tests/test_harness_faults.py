@@ -21,6 +21,8 @@ import pytest
 
 from astarlab import evaluate as ev
 from astarlab.evaluation import runner
+from astarlab.evaluation.common import Interrupted, signals_deferred
+from astarlab.evaluation.journal import Journal
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = {"max_episode_seconds": 25.0}
@@ -313,6 +315,48 @@ def test_a_signal_stops_the_run_quickly_and_keeps_every_finished_episode(tmp_pat
     summary = (out / "summary.md").read_text()
     assert f"status: partial: {n} of 200 episodes (interrupted by {sig.name})" in summary
     assert "--resume continues" in err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signals_deferred_delivers_a_signal_after_its_block_to_the_handler_in_place(sig):
+    def on_signal(signum, frame):
+        raise Interrupted(128 + signum, signal.Signals(signum).name)
+
+    previous = signal.signal(sig, on_signal)
+    done = []
+    try:
+        with pytest.raises(Interrupted) as exc, signals_deferred():
+            signal.raise_signal(sig)  # held back: the block goes on
+            done.append("after the signal")
+        assert done == ["after the signal"] and exc.value.name == sig.name
+        assert signal.getsignal(sig) is on_signal
+    finally:
+        signal.signal(sig, previous)
+
+
+def test_an_interrupt_while_an_episode_is_recorded_keeps_memory_and_journal_equal(tmp_path, monkeypatch):
+    """A SIGINT that arrives while a finished episode is being journalled (here: on the second one,
+    before its line is written) is delivered only once the episode is in both, so the partial CSV and
+    the journal hold the same episodes. Without the deferral the CSV had one episode more."""
+    append, calls = Journal.append, []
+
+    def interrupted_append(self, order, row, traj):
+        calls.append(order)
+        if len(calls) == 2:
+            signal.raise_signal(signal.SIGINT)
+        append(self, order, row, traj)
+
+    monkeypatch.setattr(Journal, "append", interrupted_append)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt) as exc:
+            ev.run(agents=["astar"], episodes=5, humans=0, workers=1, out=tmp_path, config=FAST,
+                   progress=False, plots=False)  # fmt: skip
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert len(calls) == 2
+    rows = _csv(tmp_path / "episodes.csv")
+    assert len(rows) == _episodes_in(tmp_path / "episodes.jsonl") == len(exc.value.table.episodes) == 2
 
 
 def test_the_paper_suite_interrupted_writes_its_finished_runs_marked_partial(tmp_path):

@@ -11,7 +11,8 @@ the agent's.
 It is a mixin: it uses the agent's ``params`` (``replan_period``, ``replan_check_dist``,
 ``block_patience``, ``block_stop_dist``, ``commit_time``, ``wait_global_period``, ``goal_reach_margin``,
 ``max_path_deviation``, ``stuck_time``, ``pass_margin``), its costmap, controller, goal, counters and
-timers (``_block_t0``, ``_hold_t0``, ``_standing_t0``, ``_commit_until``, ...).
+timers (``_block_t0``, ``_hold_t0``, ``_standing_t0``, ``_commit_until``, ...); in ``pass`` it sets
+``_pass_gap``, the path left to the blockage, for the agent's pass command.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ __all__ = ["FOLLOW", "HOLD", "NO_PATH", "PASS", "ModeDecision"]
 # The modes of a control cycle (PlannerAgent._decide), each with its command (PlannerAgent._COMMANDS).
 NO_PATH = "no_path"  # no path at all: hold (turn towards the carrot), a global plan now and then
 FOLLOW = "follow"  # track the path
-PASS = "pass"  # path blocked ahead, the footprint's way clear: track at <= pass_speed
+PASS = "pass"  # path blocked ahead, the footprint's way clear: slow to pass_speed at the blockage
 HOLD = "hold"  # a hit in the footprint's way: hold, turning in place towards the carrot
 
 
@@ -96,6 +97,7 @@ class ModeDecision:
                     self._hold_t0 = t
             else:
                 mode = PASS
+                self._pass_gap = s_block - s_proj  # path left to the marked cells
         if not (mode == HOLD and standing):
             self._standing_t0 = None  # counts while a standing obstacle holds the robot
         elif self._standing_t0 is None:

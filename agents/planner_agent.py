@@ -84,7 +84,12 @@ decays after ``decay_time`` seconds. Then:
   ``block_stop_dist`` (0.3 m: ``pass_speed`` times the monitor's ``time_before_collision``, the
   stretch whose approach the monitor already brakes for) of path, would meet an unexplained hit;
   otherwise it drives on at most ``pass_speed`` (0.25 m/s) past the marked cells, the collision
-  monitor keeping the people at a safe distance. Without any path (the first plan failed) it waits and tries a
+  monitor keeping the people at a safe distance. With ``pass_decel`` > 0 (m/s^2; 0, off, by
+  default) it approaches them faster: while they are still ``gap`` metres ahead along the path, at
+  most ``sqrt(pass_speed^2 + 2 pass_decel gap)``, the speed from which braking at ``pass_decel`` is
+  down to ``pass_speed`` when it reaches them (among people who react to the robot it arrives
+  sooner; among people who do not see it, CrowdNav's, it meets them more often: README, Results).
+  Without any path (the first plan failed) it waits and tries a
   global plan every ``wait_global_period``, preceded by a connected-components check of the
   grid (a failing search would explore the whole free space); it gives up only at the episode's end.
 * *collision monitor* (Nav2 collision_monitor's "approach" model, kept apart from the agent
@@ -199,6 +204,7 @@ class PlannerAgent(ModeDecision, GiveWay, RoutePlanning, Agent):
         "block_stop_dist": 0.3,
         "pass_margin": 0.05,
         "pass_speed": 0.25,
+        "pass_decel": 0.0,
         "local_replan": True,
         "global_obstacles": "standing",
         "optimize_splice": False,
@@ -318,6 +324,7 @@ class PlannerAgent(ModeDecision, GiveWay, RoutePlanning, Agent):
         self._last_replan_t = -math.inf
         self._last_global_t = -math.inf
         self._block_t0 = None
+        self._pass_gap = 0.0
         self._hold_t0 = None
         self._standing_t0 = None
         self._commit_until = -math.inf
@@ -413,11 +420,16 @@ class PlannerAgent(ModeDecision, GiveWay, RoutePlanning, Agent):
         return 0.0, self.controller.rotate_towards(pose, vel, self.dt)
 
     def _command_pass(self, pose, vel, t: float) -> tuple[float, float]:
-        """Pass the marked cells at no more than ``pass_speed`` (same arc)."""
+        """Pass the marked cells at no more than ``pass_speed``, approach them no faster than a speed
+        ``pass_decel`` brings down to it on the path left to them (``_pass_gap``); same arc."""
         v, w = self.controller.compute(pose, vel, self.dt)
-        if v > self.params["pass_speed"]:
-            w *= self.params["pass_speed"] / v
-            v = self.params["pass_speed"]
+        p = self.params
+        cap = p["pass_speed"]
+        if p["pass_decel"] > 0:
+            cap = math.sqrt(cap * cap + 2.0 * p["pass_decel"] * max(0.0, self._pass_gap))
+        if v > cap:
+            w *= cap / v
+            v = cap
         return v, w
 
     def _command_follow(self, pose, vel, t: float) -> tuple[float, float]:

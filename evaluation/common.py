@@ -70,19 +70,46 @@ def signals_deferred():
     """Hold SIGINT and SIGTERM back for the ``with`` body and deliver them (to the handlers that were in
     place) as it ends, so a few statements that must happen together -- an episode stored in memory *and*
     appended to the journal -- are never split by an interrupt. In a thread other than the main one (no
-    Python signal handler runs there) the body simply runs."""
+    Python signal handler runs there) the body simply runs.
+
+    Python runs every signal handler in the main thread, so the handlers are swapped for one that only
+    notes the signal (blocking the signal in the kernel would not do: another thread would take it).
+    Each old handler is noted before its swap and every one is put back even if an interrupt arrives
+    while that is being done."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     pending: list[int] = []
-    previous = {s: signal.signal(s, lambda signum, frame: pending.append(signum)) for s in DEFERRED_SIGNALS}
+    previous: dict = {}
+
+    def note(signum, frame):
+        pending.append(signum)
+
+    try:
+        for sig in DEFERRED_SIGNALS:
+            previous[sig] = signal.getsignal(sig)
+            signal.signal(sig, note)
+    except BaseException:
+        _restore_handlers(list(previous.items()))
+        raise
     try:
         yield
     finally:
-        for s, handler in previous.items():
-            signal.signal(s, signal.SIG_DFL if handler is None else handler)  # None: set outside Python
-        for s in dict.fromkeys(pending):
-            signal.raise_signal(s)
+        _restore_handlers(list(previous.items()))
+        for sig in dict.fromkeys(pending):
+            signal.raise_signal(sig)
+
+
+def _restore_handlers(items: list) -> None:
+    """Put each ``(signal, handler)`` back; the later ones too if putting back an earlier one lets an
+    interrupt through (``None``, a handler not set from Python, becomes the default)."""
+    if not items:
+        return
+    (sig, handler), rest = items[0], items[1:]
+    try:
+        signal.signal(sig, signal.SIG_DFL if handler is None else handler)
+    finally:
+        _restore_handlers(rest)
 
 
 class OutputError(RuntimeError):

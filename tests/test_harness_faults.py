@@ -334,6 +334,14 @@ def test_signals_deferred_delivers_a_signal_after_its_block_to_the_handler_in_pl
         signal.signal(sig, previous)
 
 
+def test_signals_deferred_puts_both_handlers_back_after_an_error_in_its_block():
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    with pytest.raises(RuntimeError, match="in the block"), signals_deferred():
+        assert signal.getsignal(signal.SIGINT) is not before[signal.SIGINT]
+        raise RuntimeError("in the block")
+    assert {s: signal.getsignal(s) for s in before} == before
+
+
 def test_an_interrupt_while_an_episode_is_recorded_keeps_memory_and_journal_equal(tmp_path, monkeypatch):
     """A SIGINT that arrives while a finished episode is being journalled (here: on the second one,
     before its line is written) is delivered only once the episode is in both, so the partial CSV and

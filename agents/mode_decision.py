@@ -29,7 +29,7 @@ __all__ = ["FOLLOW", "HOLD", "NO_PATH", "PASS", "ModeDecision"]
 # The modes of a control cycle (PlannerAgent._decide), each with its command (PlannerAgent._COMMANDS).
 NO_PATH = "no_path"  # no path at all: hold (turn towards the carrot), a global plan now and then
 FOLLOW = "follow"  # track the path
-PASS = "pass"  # path blocked ahead, the footprint's way clear: slow to pass_speed at the blockage
+PASS = "pass"  # path blocked ahead, the footprint's way clear: track at <= pass_speed (see pass_decel)
 HOLD = "hold"  # a hit in the footprint's way: hold, turning in place towards the carrot
 
 

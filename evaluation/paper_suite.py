@@ -3,6 +3,7 @@ figures, the goals table and ``TABLES.md``."""
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -13,7 +14,7 @@ import numpy as np
 from astarlab.agents.registry import agent_defaults
 from astarlab.envs.scenarios import STANDING_ROUTES, TABLE2_PAIRS, standing_person
 
-from .common import EvaluationError, Interrupted, OutputError, nan_float, signals_deferred
+from .common import EvaluationError, Interrupted, OutputError, nan_float
 from .episodes import env_human_radius, env_robot_radius, episode_seed, make_env, parse_agent, scenario_config
 from .journal import JOURNAL_NAME
 from .output import Staging
@@ -37,7 +38,7 @@ from .paper import (
 )
 from .ray_backend import check_backend
 from .report import Figures, draw_map, errors_markdown, write_episodes
-from .runner import Task, check_out, execute, open_journal, validate_inputs
+from .runner import Task, check_out, execute, open_journal, record_finished, validate_inputs
 from .table import Table
 
 
@@ -426,11 +427,7 @@ def _paper_execute(out: Path, tasks: list[Task], meta: dict, opts: dict) -> list
     tables) before it propagates. Returns every run's ``(row, trajectory)`` in task order."""
     journal, results = open_journal(out, meta, opts["resume"], PAPER_RESUME_KEYS)
 
-    def record(task: Task, row: dict, traj: dict) -> None:
-        with signals_deferred():  # an interrupt never leaves the run in one of the two only
-            results[task.order] = (row, traj)
-            journal.append(task.order, row, traj)
-
+    record = functools.partial(record_finished, results, journal)  # each finished episode, as it ends
     try:
         execute([t for t in tasks if t.order not in results], opts["workers"], opts["progress"], desc="paper",
                 timeout=opts["timeout"], on_result=record, backend=opts["backend"],

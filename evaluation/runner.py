@@ -5,6 +5,7 @@ runner (in-process, or the fault-tolerant pool of :mod:`~astarlab.evaluation.poo
 
 from __future__ import annotations
 
+import functools
 import sys
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -332,6 +333,15 @@ def open_journal(out: Path, meta: dict, resume: bool,
         raise EvaluationError(f"--out {out}: cannot write {path.name} ({exc.strerror or exc})") from None
 
 
+def record_finished(results: dict, journal: Journal | None, task: Task, row: dict, traj: dict) -> None:
+    """Keep a finished episode in ``results`` and append it to ``journal`` (if any) as one step: an
+    interrupt waits until both hold it, so a partial write and the journal agree."""
+    with signals_deferred():
+        results[task.order] = (row, traj)
+        if journal is not None:
+            journal.append(task.order, row, traj)
+
+
 def _finish(out, results: dict, labels: list[str], cfg: dict, meta: dict, plots: bool,
             videos: tuple | None = None) -> Table:  # fmt: skip
     """The summary of the finished episodes in ``results``; written into ``out`` (unless False) through
@@ -441,12 +451,7 @@ def _run_journaled(tasks: list[Task], out, cfg: dict, meta: dict, plots: bool, o
     todo = [t for t in tasks if t.order not in results]
     import scipy.stats  # noqa: F401 -- the summary needs it; loaded now, an interrupt's write is quick
 
-    def record(task: Task, row: dict, traj: dict) -> None:
-        with signals_deferred():  # an interrupt never leaves the episode in one of the two only
-            results[task.order] = (row, traj)
-            if journal is not None:
-                journal.append(task.order, row, traj)
-
+    record = functools.partial(record_finished, results, journal)  # each finished episode, as it ends
     try:
         execute(todo, opts["workers"], opts["progress"], desc=f"{meta['suite'] or meta['scenario']}",
                 timeout=opts["timeout"], on_result=record, backend=opts.get("backend", "local"),

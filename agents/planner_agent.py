@@ -28,7 +28,13 @@ from every static obstacle. The path's first point is the pose itself.
   vertex; heading corrections only to stay on the segment) and counts the vertex reached within
   ``vertex_xy_tolerance`` (0.03 m) or once past it. A heading error above
   ``angular_dist_threshold`` (0.3 rad) while driving (the robot was displaced) makes it stop and
-  turn again. Every direction change of the plan is thus one stop-and-turn.
+  turn again. Every direction change of the plan is thus one stop-and-turn. With ``vertex_cost``
+  > 0 (metres a stop is worth; 0, off, by default: the robot drives the plan as the planner made
+  it) every plan is first passed through :func:`astarlab.planners.merge_turns`, which
+  replaces runs of small same-direction turns (a path wrapping round a disc-inflated door jamb or
+  person) by one corner where line of sight allows, minimising ``length + vertex_cost * vertices``;
+  ``v (v / a + omega / alpha)``, 0.42 m for the lab robot, is what a stop costs it (README,
+  Results). Either tracker takes it; only stop-and-turn gains from it.
 
 Within ``goal_tolerance`` of the goal the agent returns a zero action.
 
@@ -208,6 +214,7 @@ class PlannerAgent(ModeDecision, GiveWay, RoutePlanning, Agent):
         "local_replan": True,
         "global_obstacles": "standing",
         "optimize_splice": False,
+        "vertex_cost": 0.0,
         "rejoin_dist": 1.0,
         "window_margin": 1.5,
         "max_path_deviation": 0.75,

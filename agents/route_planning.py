@@ -13,8 +13,8 @@ When to replan and which lengths to accept is the agent's (``PlannerAgent._repla
 
 It is a mixin: it uses the agent's ``params`` (``method``, ``plan_kwargs``, ``snap_radius``,
 ``global_obstacles``, ``rejoin_dist``, ``window_margin``, ``detour_factor``, ``detour_allowance``,
-``optimize_splice``), its costmap (``_costmap``), controller, goal (``_goal``), ``robot_radius``,
-static clearance field (``_clearance``, with ``_rpp_params.arc_clearance``) and counters
+``optimize_splice``, ``vertex_cost``), its costmap (``_costmap``), controller, goal (``_goal``),
+``robot_radius``, static clearance field (``_clearance``, with ``_rpp_params.arc_clearance``) and counters
 (``planning_time``, ``rejected_replans``).
 """
 
@@ -41,7 +41,7 @@ class RoutePlanning:
         return OccupancyGrid(occ, g.resolution, (ox + c0 * g.resolution, oy + r0 * g.resolution))
 
     def _plan(self, occ: np.ndarray, start, goal, r0: int = 0, c0: int = 0):
-        from ..planners import plan
+        from ..planners import merge_turns, plan
 
         grid = self._grid(np.ascontiguousarray(occ), r0, c0)
         kwargs = self.params["plan_kwargs"] or {}
@@ -49,10 +49,14 @@ class RoutePlanning:
         try:
             res = plan(grid, (int(start[0]) - r0, int(start[1]) - c0), (int(goal[0]) - r0, int(goal[1]) - c0),
                        method=self.method, **kwargs)
+            if not res.found or len(res.points) == 0:
+                return None
+            if self.params["vertex_cost"] > 0:  # fewer stops: runs of small turns merged into corners
+                cells = merge_turns(grid, res.cells, vertex_cost=self.params["vertex_cost"],
+                                    los_mode=kwargs.get("los_mode", "corner_safe"))
+                return grid.cell_to_world(cells)
         finally:
             self.planning_time += time.perf_counter() - t0
-        if not res.found or len(res.points) == 0:
-            return None
         return np.asarray(res.points, dtype=np.float64)
 
     def _snap(self, free: np.ndarray, xy):

@@ -16,6 +16,8 @@ Public API (names fixed):
   any-angle shortest path (visibility graph of convex corners), the yardstick for the others.
 * :func:`costmap_astar` / :func:`walk_distance` -- A* on a per-cell cost map (with a cost
   limit) and the walking-distance field (with a distance limit); the people router's searches.
+* :func:`merge_turns` -- fewer stops for a stop-and-turn robot: runs of same-direction turns
+  merged into one corner where line of sight allows (not a step of the paper; an agent option).
 * :func:`orca_velocity` (with :func:`select_neighbors`, :func:`select_obstacle_edges`,
   :func:`rect_obstacles`, :func:`segment_obstacles`) -- one agent's ORCA velocity (van den Berg
   et al. 2011, RVO2's algorithm), compiled; shared by the ORCA people and the ``orca`` agent.
@@ -42,6 +44,7 @@ from .search import (
     plan_world,
     theta_star,
 )
+from .turns import merge_turns
 
 __all__ = [
     "AnyAngleResult",
@@ -55,6 +58,7 @@ __all__ = [
     "geodesic_distance",
     "line_of_sight",
     "loop_optimize",
+    "merge_turns",
     "orca_velocity",
     "path_metrics",
     "plan",

@@ -24,7 +24,8 @@ overhead included), best of ``--repeats``.
 
 Then on a 400 x 280 grid with ~20 % random rectangles: one A* search (and pyastar2d's on the same
 problems, for a ratio that does not depend on the machine's speed), ``loop_optimize`` on the
-corner-to-corner A* paths, the whole improved plan; and the first plan in a fresh process
+corner-to-corner A* paths, the whole improved plan, ``merge_turns`` on the improved paths (against
+``loop_optimize`` in the same process); and the first plan in a fresh process
 (subprocess, numba cache warm), next to the floor numba itself sets there (the first call of
 any cached kernel initialises numba's compiler context).
 
@@ -58,6 +59,7 @@ from astarlab.planners import (
     astar,
     geodesic_distance,
     loop_optimize,
+    merge_turns,
     plan,
     theta_star,
 )
@@ -271,7 +273,7 @@ def bench_lab(args) -> None:
 
     t = {k: [] for k in keys}
     t_loop, t_plan, nodes = {k: [] for k in keys}, {k: [] for k in keys}, []
-    t_pya = []
+    t_pya, t_merge, merged = [], [], []
     for seed in range(3):
         grid = rect_grid(seed)
         h, w = grid.shape
@@ -290,6 +292,11 @@ def bench_lab(args) -> None:
                 dt, layers = best_of(lambda r=r, grid=grid: loop_optimize(grid, r.cells), args.repeats)
                 t_loop[key].append(dt)
                 nodes.append((len(r.cells), [len(x) for x in layers]))
+                if key == "A* euclid (paper)":  # the improved path: the paper's A*, then loop_optimize
+                    dt, out = best_of(lambda c=layers[-1], grid=grid: merge_turns(grid, c, vertex_cost=0.42),
+                                      args.repeats)
+                    t_merge.append(dt)
+                    merged.append((len(layers[-1]), len(out)))
                 t_plan[key].append(best_of(lambda s=s, g=g, grid=grid, opts=opts: plan(grid, s, g, **opts),
                                            args.repeats)[0])
             assert max(lengths) - min(lengths) < 1e-9
@@ -305,6 +312,10 @@ def bench_lab(args) -> None:
         f"{key} {med(t[key]) / med(t_pya):.2f}" for key in keys))
     print(f"  (loop_optimize input -> layers, node counts, e.g. {nodes[0][0]} -> {nodes[0][1]}, "
           f"{nodes[1][0]} -> {nodes[1][1]})")
+    key = "A* euclid (paper)"
+    print(f"  merge_turns (vertex_cost 0.42 m) on the improved path: median {med(t_merge) * 1e3:.3f} ms, "
+          f"max {max(t_merge) * 1e3:.3f} ms; {med(t_merge) / med(t_loop[key]):.2f}x loop_optimize's median; "
+          f"nodes {sum(a for a, _ in merged)} -> {sum(b for _, b in merged)} over the {len(merged)} paths")
 
     for mode in ("direct", "floor"):
         runs = []
@@ -460,6 +471,7 @@ def main(argv: list[str] | None = None) -> int:
     plan(warm, (0, 0), (7, 7), method="theta_star")
     plan(warm, (0, 0), (7, 7), jump_points=True)
     any_angle_shortest_path(warm, (0, 0), (7, 7))
+    merge_turns(warm, [(0, 0), (0, 3), (1, 5), (3, 6), (6, 6)], vertex_cost=0.1)
     if not args.skip_movingai:
         if DATA.is_dir():
             bench_movingai(args)

@@ -1,6 +1,6 @@
 """Fewer stops for a stop-and-turn robot: merge a run of small turns into one corner.
 
-The paper's robot stops and turns at every vertex of the path it is given (Section 3; issue 11's
+The paper's robot stops and turns at every vertex of the path it is given (the planner agents'
 ``tracker="stop_and_turn"``). A path that wraps round a disc-inflated corner (a door jamb, a
 person) has several short segments there, each a stop. :func:`merge_turns` trades a little length
 for fewer stops: it minimises
@@ -18,8 +18,9 @@ of sight, it keeps the first and last node, and its cost is never above the inpu
 
 ``vertex_cost`` is the length a stop is worth. For a robot braking at ``a`` from ``v`` and
 accelerating its rotation at ``alpha`` up to ``omega``, one stop costs about
-``v / a + omega / alpha`` seconds beyond driving the same length, i.e. ``v (v / a + omega / alpha)``
-metres (the lab robot: 0.5 (0.5 / 1 + 1 / 3) = 0.42 m).
+``v / a + omega / alpha`` seconds beyond driving the same length and turning the same angle at
+``omega`` (braking and speeding up again, for both the drive and the turn), i.e.
+``v (v / a + omega / alpha)`` metres (the lab robot: 0.5 (0.5 / 1 + 1 / 3) = 0.42 m).
 
 This is not a step of the paper's algorithm: the improved A* path is
 :func:`~astarlab.planners.loop_optimize`'s. It is an option of the planner agents

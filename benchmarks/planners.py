@@ -264,6 +264,19 @@ FIRST_PLAN = textwrap.dedent("""
 """)
 
 
+def _time_merge(grid, cells, repeats):
+    """``(best time, nodes in, nodes out)`` of ``merge_turns`` at the lab robot's stop cost."""
+    dt, out = best_of(lambda: merge_turns(grid, cells, vertex_cost=0.42), repeats)
+    return dt, len(cells), len(out)
+
+
+def _print_merge(merged, loop_median: float) -> None:
+    t = [dt for dt, _, _ in merged]
+    print(f"  merge_turns (vertex_cost 0.42 m) on the improved path: median {statistics.median(t) * 1e3:.3f} "
+          f"ms, max {max(t) * 1e3:.3f} ms; {statistics.median(t) / loop_median:.2f}x loop_optimize's median; "
+          f"nodes {sum(m[1] for m in merged)} -> {sum(m[2] for m in merged)} over the {len(merged)} paths")
+
+
 def bench_lab(args) -> None:
     print("\n400 x 280 grid (lab frame, 0.025 m), ~20 % random rectangles (seeds 0-2), 4 corner-to-corner "
           "problems each; times in ms")
@@ -273,7 +286,7 @@ def bench_lab(args) -> None:
 
     t = {k: [] for k in keys}
     t_loop, t_plan, nodes = {k: [] for k in keys}, {k: [] for k in keys}, []
-    t_pya, t_merge, merged = [], [], []
+    t_pya, merged = [], []
     for seed in range(3):
         grid = rect_grid(seed)
         h, w = grid.shape
@@ -293,10 +306,7 @@ def bench_lab(args) -> None:
                 t_loop[key].append(dt)
                 nodes.append((len(r.cells), [len(x) for x in layers]))
                 if key == "A* euclid (paper)":  # the improved path: the paper's A*, then loop_optimize
-                    dt, out = best_of(lambda c=layers[-1], grid=grid: merge_turns(grid, c, vertex_cost=0.42),
-                                      args.repeats)
-                    t_merge.append(dt)
-                    merged.append((len(layers[-1]), len(out)))
+                    merged.append(_time_merge(grid, layers[-1], args.repeats))
                 t_plan[key].append(best_of(lambda s=s, g=g, grid=grid, opts=opts: plan(grid, s, g, **opts),
                                            args.repeats)[0])
             assert max(lengths) - min(lengths) < 1e-9
@@ -312,10 +322,7 @@ def bench_lab(args) -> None:
         f"{key} {med(t[key]) / med(t_pya):.2f}" for key in keys))
     print(f"  (loop_optimize input -> layers, node counts, e.g. {nodes[0][0]} -> {nodes[0][1]}, "
           f"{nodes[1][0]} -> {nodes[1][1]})")
-    key = "A* euclid (paper)"
-    print(f"  merge_turns (vertex_cost 0.42 m) on the improved path: median {med(t_merge) * 1e3:.3f} ms, "
-          f"max {max(t_merge) * 1e3:.3f} ms; {med(t_merge) / med(t_loop[key]):.2f}x loop_optimize's median; "
-          f"nodes {sum(a for a, _ in merged)} -> {sum(b for _, b in merged)} over the {len(merged)} paths")
+    _print_merge(merged, med(t_loop["A* euclid (paper)"]))
 
     for mode in ("direct", "floor"):
         runs = []

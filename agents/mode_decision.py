@@ -78,7 +78,8 @@ class ModeDecision:
         """The path is blocked at arc ``s_block``: a standing obstacle is replanned around at once,
         a moving one is given ``block_patience`` to pass. If still blocked, hold while the robot's
         footprint (+ ``pass_margin``) swept along the next ``block_stop_dist`` of path would meet a
-        hit, else pass slowly (the collision monitor keeping the people at a safe distance)."""
+        hit nearer than it is now (:meth:`_footprint_blocked`), else pass slowly (the collision
+        monitor keeping the people at a safe distance)."""
         p = self.params
         ctrl = self.controller
         if self._block_t0 is None:
@@ -91,7 +92,7 @@ class ModeDecision:
         mode = FOLLOW
         if s_block >= 0:
             s_stop = min(s_proj + p["block_stop_dist"], self._arrival_arc(ctrl))
-            if self._footprint_blocked(ctrl, s_proj, s_stop):
+            if self._footprint_blocked(ctrl, s_proj, s_stop, pose):
                 mode = HOLD
                 if self._hold_t0 is None:
                     self._hold_t0 = t
@@ -162,9 +163,11 @@ class ModeDecision:
             self._replan(pose, t, None)
             self._t_progress = t
 
-    def _footprint_blocked(self, ctrl, s0: float, s1: float) -> bool:
+    def _footprint_blocked(self, ctrl, s0: float, s1: float, pose) -> bool:
         """Whether an unexplained hit lies within robot_radius + pass_margin of the path between
-        arcs s0 and s1 (sampled every 5 cm)."""
+        arcs s0 and s1 (sampled every 5 cm) and nearer than it is to the robot at ``pose``: a hit
+        already that close (a person pressed against the robot) blocks only a path that would
+        bring the robot closer still, so a path leading away does not hold the robot there."""
         pts = self._costmap.last_points
         if len(pts) == 0:
             return False
@@ -174,7 +177,9 @@ class ModeDecision:
         ys = np.interp(s, ctrl.cum, ctrl.path[:, 1])
         r = self.robot_radius + self.params["pass_margin"]
         d2 = (xs[:, None] - pts[None, :, 0]) ** 2 + (ys[:, None] - pts[None, :, 1]) ** 2
-        return bool((d2 < r * r).any())
+        here = (pts[:, 0] - pose[0]) ** 2 + (pts[:, 1] - pose[1]) ** 2
+        limit = np.minimum(r * r, here - 1e-6)  # within the footprint's reach, and closer than now
+        return bool((d2 < limit[None, :]).any())
 
 
 def _point(ctrl: RegulatedPurePursuit, s: float):

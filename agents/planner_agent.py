@@ -88,7 +88,9 @@ decays after ``decay_time`` seconds. Then:
 * *waiting* -- the robot holds (turning in place toward its carrot, harmless for a round
   robot) only while its footprint plus ``pass_margin`` (0.05 m), swept along the next
   ``block_stop_dist`` (0.3 m: ``pass_speed`` times the monitor's ``time_before_collision``, the
-  stretch whose approach the monitor already brakes for) of path, would meet an unexplained hit;
+  stretch whose approach the monitor already brakes for) of path, would meet an unexplained hit
+  nearer than that hit is to the robot now (so a person pressed against the robot holds it only on a
+  path towards them, not on one leading away, where both would otherwise wait for ever);
   otherwise it drives on at most ``pass_speed`` (0.25 m/s) past the marked cells, the collision
   monitor keeping the people at a safe distance. With ``pass_decel`` > 0 (m/s^2; 0, off, by
   default) it approaches them faster: while they are still ``gap`` metres ahead along the path, at

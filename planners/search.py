@@ -211,7 +211,9 @@ def _weight(weight) -> float:
     return check_number("weight", weight, minimum=0, maximum=_MAX_WEIGHT)
 
 
-def _los_mode(mode) -> int:
+def los_mode_code(mode) -> int:
+    """The kernels' code of a line-of-sight mode name (:data:`LOS_MODES`); a ``ValueError`` naming the
+    valid ones for any other value."""
     try:
         return LOS_MODES[mode]
     except (KeyError, TypeError):
@@ -348,7 +350,7 @@ def line_of_sight(grid: OccupancyGrid, a, b, *, mode: str = "corner_safe") -> bo
             an unknown ``mode``.
     """
     check_grid(grid)
-    m = _los_mode(mode)
+    m = los_mode_code(mode)
     r0, c0 = check_cell(grid, a, "a", need_free=False)
     r1, c1 = check_cell(grid, b, "b", need_free=False)
     return bool(KL.los(flat_occupancy(grid), grid.occupied.shape[1], r0, c0, r1, c1, m))
@@ -386,7 +388,7 @@ def loop_optimize(grid: OccupancyGrid, cells, *, max_iterations: int = 10,
     """
     check_grid(grid)
     iters = check_number("max_iterations", max_iterations, minimum=1, integer=True)
-    m = _los_mode(los_mode)
+    m = los_mode_code(los_mode)
     arr = as_cells(grid, cells)
     rows, cols, counts = KL.loop_optimize_kernel(
         flat_occupancy(grid), grid.occupied.shape[1], np.ascontiguousarray(arr[:, 0]),
@@ -446,7 +448,7 @@ def theta_star(grid: OccupancyGrid, start, goal, *, weight: float = 1.0,
     sr, sc = check_cell(grid, start, "start")
     gr, gc = check_cell(grid, goal, "goal")
     w = _weight(weight)
-    m = _los_mode(los_mode)
+    m = los_mode_code(los_mode)
     ol = _theta_open_list(open_list, w)
     h, wd = grid.occupied.shape
     ws = _workspace(h * wd)
@@ -517,7 +519,7 @@ def plan(grid: OccupancyGrid, start, goal, method: str = "improved", **kwargs) -
         return theta_star(grid, start, goal, **kwargs)
     loop_kw = {k: kwargs[k] for k in _LOOP_KW if k in kwargs}
     if "los_mode" in loop_kw:
-        _los_mode(loop_kw["los_mode"])  # fail before searching
+        los_mode_code(loop_kw["los_mode"])  # fail before searching
     base = astar(grid, start, goal, **{k: kwargs[k] for k in _ASTAR_KW if k in kwargs})
     if not base.found:
         return _empty_result("improved", base.expansions)

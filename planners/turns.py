@@ -33,16 +33,13 @@ import math
 
 import numpy as np
 
-from . import _kernels_heap as KH
 from . import _kernels_turns as KT
 from .cells import as_cells, check_grid, flat_occupancy
 from .checks import check_number
 from .grid import OccupancyGrid
+from .search import los_mode_code
 
 __all__ = ["merge_turns"]
-
-_LOS_MODES = {"bresenham": KH.LOS_BRESENHAM, "corner_safe": KH.LOS_CORNER_SAFE}
-
 
 def merge_turns(grid: OccupancyGrid, cells, *, vertex_cost: float, max_run_turn: float = math.radians(150),
                 search_radius: int = 2, los_mode: str = "corner_safe") -> np.ndarray:
@@ -66,13 +63,12 @@ def merge_turns(grid: OccupancyGrid, cells, *, vertex_cost: float, max_run_turn:
     cost = check_number("vertex_cost", vertex_cost, minimum=0)
     turn = check_number("max_run_turn", max_run_turn, minimum=0, maximum=math.pi, strict=True)
     radius = check_number("search_radius", search_radius, minimum=0, integer=True)
-    if not isinstance(los_mode, str) or los_mode not in _LOS_MODES:
-        raise ValueError(f"unknown line-of-sight mode {los_mode!r}; valid: {', '.join(_LOS_MODES)}")
+    mode = los_mode_code(los_mode)
     arr = as_cells(grid, cells)
     if len(arr) <= 3:
         return arr.copy()
     h, w = grid.occupied.shape
     rows, cols = KT.merge_turns_kernel(
         flat_occupancy(grid), h, w, np.ascontiguousarray(arr[:, 0]), np.ascontiguousarray(arr[:, 1]),
-        float(cost) / float(grid.resolution), float(turn), int(radius), _LOS_MODES[los_mode])
+        float(cost) / float(grid.resolution), float(turn), int(radius), mode)
     return np.stack([rows, cols], axis=1)

@@ -28,7 +28,10 @@ from every static obstacle. The path's first point is the pose itself.
   vertex; heading corrections only to stay on the segment) and counts the vertex reached within
   ``vertex_xy_tolerance`` (0.03 m) or once past it. A heading error above
   ``angular_dist_threshold`` (0.3 rad) while driving (the robot was displaced) makes it stop and
-  turn again. Every direction change of the plan is thus one stop-and-turn. With ``vertex_cost``
+  turn again. Every direction change of the plan is thus one stop-and-turn. With ``drive_on``
+  (off by default) a replan made while the robot drives does not stop it when its heading is
+  within ``angular_dist_threshold`` of the new path's first segment and the predicted drive onto
+  that segment keeps the clearance (see :mod:`astarlab.agents.stop_and_turn`). With ``vertex_cost``
   > 0 (metres a stop is worth; 0, off, by default: the robot drives the plan as the planner made
   it) every plan is first passed through :func:`astarlab.planners.merge_turns`, which
   replaces runs of small same-direction turns (a path wrapping round a disc-inflated door jamb or
@@ -194,6 +197,7 @@ class PlannerAgent(ModeDecision, GiveWay, RoutePlanning, Agent):
         "vertex_yaw_tolerance": 0.02,
         "angular_dist_threshold": 0.3,
         "collinear_tolerance": 0.01,
+        "drive_on": False,
         # dynamic layer
         "person_radius": 0.25,
         "decay_time": 0.4,
@@ -245,6 +249,7 @@ class PlannerAgent(ModeDecision, GiveWay, RoutePlanning, Agent):
         "desired_linear_vel": Number(minimum=0, strict=True, optional=True),
         "local_replan": Flag(),
         "optimize_splice": Flag(),
+        "drive_on": Flag(),
         "seed": Seed,
     }
 
@@ -304,6 +309,10 @@ class PlannerAgent(ModeDecision, GiveWay, RoutePlanning, Agent):
                 vertex_yaw_tolerance=p["vertex_yaw_tolerance"],
                 angular_dist_threshold=p["angular_dist_threshold"],
                 collinear_tolerance=p["collinear_tolerance"],
+                drive_on=p["drive_on"],
+                clearance=clearance,
+                origin=static.origin,
+                resolution=res,
             )
         else:
             self.controller = RegulatedPurePursuit(self._rpp_params, clearance, static.origin, res)

@@ -29,6 +29,16 @@ never cuts a corner.
   (straight, braking to stop there) onto the start before it turns, so it drives the first
   segment itself rather than a parallel line beside it (the planner agent zeroes the reverse if
   the lidar sees something close behind).
+* **Driving on** (``drive_on``, off by default) -- a new path set while the robot drives (a
+  replan) starts where the robot is, so its first vertex is no direction change of the plan. If
+  the robot's heading is within ``angular_dist_threshold`` of that first segment (the error the
+  drive already corrects without a stop), it drives on and the heading correction below brings
+  it onto the segment -- provided that drive keeps the plan's clearance. That is checked by
+  rolling the drive law forward under the acceleration limits (:meth:`StopAndTurn.drive_on_track`)
+  until the robot passes the first vertex (at most ``drive_on_horizon`` seconds): every predicted
+  position must stay within ``vertex_xy_tolerance`` of the segment's line and keep the static
+  clearance field's ``arc_clearance`` (or the clearance the robot has now, if less). Otherwise
+  the robot brakes and turns as for any new path.
 * **Reached** -- a vertex is reached within ``vertex_xy_tolerance`` or once the robot's
   along-segment position has passed it; the last vertex ends the path (zero command).
 
@@ -117,19 +127,24 @@ class StopAndTurn(RegulatedPurePursuit):
         max_angular_accel: the robot's angular acceleration limit (rad/s^2); the smaller of it
             and ``params.max_angular_accel`` is used.
         vertex_xy_tolerance, vertex_yaw_tolerance, angular_dist_threshold, collinear_tolerance,
-        stop_speed: see the module docstring.
+        stop_speed, drive_on, drive_on_horizon: see the module docstring.
+        clearance, origin, resolution: the static clearance field for ``drive_on``'s check (as for
+            :class:`~astarlab.agents.controller.RegulatedPurePursuit`; without one only the
+            distance to the segment's line is checked).
     """
 
     def __init__(self, params: RPPParams | None = None, *, max_linear_accel: float = 1.0,
                  max_angular_accel: float = math.inf, vertex_xy_tolerance: float = 0.03,
                  vertex_yaw_tolerance: float = 0.02, angular_dist_threshold: float = 0.3,
-                 collinear_tolerance: float = 0.01, stop_speed: float = 0.02):
-        super().__init__(params)
+                 collinear_tolerance: float = 0.01, stop_speed: float = 0.02, drive_on: bool = False,
+                 drive_on_horizon: float = 3.0, clearance=None, origin=(0.0, 0.0), resolution: float = 1.0):
+        super().__init__(params, clearance, origin, resolution)
         for name, val in (("max_linear_accel", max_linear_accel),
                           ("vertex_xy_tolerance", vertex_xy_tolerance),
                           ("vertex_yaw_tolerance", vertex_yaw_tolerance),
                           ("angular_dist_threshold", angular_dist_threshold),
-                          ("collinear_tolerance", collinear_tolerance), ("stop_speed", stop_speed)):
+                          ("collinear_tolerance", collinear_tolerance), ("stop_speed", stop_speed),
+                          ("drive_on_horizon", drive_on_horizon)):
             check_number(f"stop-and-turn parameter {name}", val, minimum=0)
         self.set_limits(max_linear_accel, max_angular_accel)
         self.vertex_xy_tolerance = float(vertex_xy_tolerance)
@@ -137,9 +152,12 @@ class StopAndTurn(RegulatedPurePursuit):
         self.angular_dist_threshold = float(angular_dist_threshold)
         self.collinear_tolerance = float(collinear_tolerance)
         self.stop_speed = float(stop_speed)
+        self.drive_on = bool(drive_on)
+        self.drive_on_horizon = float(drive_on_horizon)
         self.target = 0
         self.turning = True
         self._start = None
+        self._fresh = False
 
     def set_limits(self, max_linear_accel: float, max_angular_accel: float = math.inf) -> None:
         """The robot's acceleration limits (m/s^2, rad/s^2) used for braking and turning."""
@@ -155,6 +173,7 @@ class StopAndTurn(RegulatedPurePursuit):
         self.target = min(1, len(self.path) - 1)
         self.turning = True
         self._start = self.path[0].copy() if len(self.path) > 1 else None  # see _back_onto_start
+        self._fresh = True  # the first control step may drive on (``drive_on``)
 
     # ------------------------------------------------------------ control law
     def _turn_rate(self, err: float, w_cur: float, dt: float) -> float:
@@ -196,7 +215,6 @@ class StopAndTurn(RegulatedPurePursuit):
         n = len(self.path)
         if n == 0:
             return 0.0, 0.0
-        p = self.p
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
         v_cur, w_cur = float(velocity[0]), float(velocity[1])
         self.update_progress(x, y)
@@ -216,6 +234,13 @@ class StopAndTurn(RegulatedPurePursuit):
         if k == n - 1 and (dist <= self.vertex_xy_tolerance or along <= 0.0):
             return 0.0, 0.0  # end of the path
         err = wrap_angle(math.atan2(py - y, px - x) - th)
+        if self._fresh:
+            self._fresh = False
+            aligned = abs(err) <= self.angular_dist_threshold
+            if self.drive_on and k == 1 and v_cur > self.stop_speed and aligned and self._drive_on_ok(
+                    pose, velocity, dt):
+                self.turning = False  # drive on along the new first segment
+                self._start = None
         if not self.turning and abs(err) > self.angular_dist_threshold and dist > self.vertex_xy_tolerance:
             self.turning = True  # displaced: stop and turn again
         if self.turning:
@@ -227,14 +252,19 @@ class StopAndTurn(RegulatedPurePursuit):
             if abs(err) > self.vertex_yaw_tolerance or abs(w_cur) > self.alpha * dt + 1e-9:
                 return 0.0, self._turn_rate(err, w_cur, dt)
             self.turning = False
-        # drive straight, braking to stop at the vertex
+        return self._drive(x, y, th, (ax, ay), (ux, uy), along, dt)
+
+    def _drive(self, x: float, y: float, th: float, a, u, along: float, dt: float) -> tuple[float, float]:
+        """Drive straight along the segment from ``a`` (unit direction ``u``), braking to stop at
+        its vertex ``along`` metres on; the heading corrected by pure pursuit of the point ``L``
+        ahead of the robot's projection on the segment's line."""
+        p = self.p
         v = min(p.desired_linear_vel, _brake_speed(along, self.max_linear_accel, dt))
         if dt > 0:
             v = min(v, max(along, 0.0) / dt)
-        # heading correction: pure pursuit of the point `L` ahead of the projection on the segment line
         L = max(p.min_lookahead_dist, 1e-3)
-        t = (x - ax) * ux + (y - ay) * uy
-        gx, gy = ax + (t + L) * ux, ay + (t + L) * uy
+        t = (x - a[0]) * u[0] + (y - a[1]) * u[1]
+        gx, gy = a[0] + (t + L) * u[0], a[1] + (t + L) * u[1]
         c, s_ = math.cos(th), math.sin(th)
         xr = c * (gx - x) + s_ * (gy - y)
         yr = -s_ * (gx - x) + c * (gy - y)
@@ -242,6 +272,49 @@ class StopAndTurn(RegulatedPurePursuit):
         w = v * 2.0 * yr / d2 if d2 > 1e-12 else 0.0
         w = max(-p.max_angular_vel, min(p.max_angular_vel, w))
         return v, w
+
+    def drive_on_track(self, pose, velocity, dt: float) -> np.ndarray:
+        """The positions (``M x 2``, one per control period) of a robot that drives on along the
+        path's first segment from ``pose`` at ``velocity`` without stopping: the drive law of
+        :meth:`compute`, its command rate-limited by the acceleration limits and held for ``dt``
+        along the chord of the step's arc (the env's robot model), until the robot's projection
+        passes the first vertex or ``drive_on_horizon`` seconds."""
+        (ax, ay), (px, py) = self.path[0], self.path[1]
+        seg = math.hypot(px - ax, py - ay)
+        if seg <= 0.0 or dt <= 0.0:
+            return np.zeros((0, 2))
+        u = ((px - ax) / seg, (py - ay) / seg)
+        x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
+        v, w = float(velocity[0]), float(velocity[1])
+        dv, dw = self.max_linear_accel * dt, self.alpha * dt
+        out = []
+        for _ in range(int(math.ceil(self.drive_on_horizon / dt))):
+            along = (px - x) * u[0] + (py - y) * u[1]
+            if along <= 0.0:
+                break
+            vc, wc = self._drive(x, y, th, (ax, ay), u, along, dt)
+            v = min(max(vc, v - dv), v + dv)
+            w = min(max(wc, w - dw), w + dw)
+            mid = th + 0.5 * w * dt
+            x, y, th = x + v * dt * math.cos(mid), y + v * dt * math.sin(mid), th + w * dt
+            out.append((x, y))
+        return np.asarray(out, dtype=np.float64).reshape(-1, 2)
+
+    def _drive_on_ok(self, pose, velocity, dt: float) -> bool:
+        """Whether driving on keeps the first segment's line within ``vertex_xy_tolerance`` and
+        the static clearance (``arc_clearance``, or the robot's own clearance if less)."""
+        track = self.drive_on_track(pose, velocity, dt)
+        (ax, ay), (px, py) = self.path[0], self.path[1]
+        seg = math.hypot(px - ax, py - ay)
+        if len(track) == 0:
+            return False
+        off = np.abs((track[:, 0] - ax) * (py - ay) - (track[:, 1] - ay) * (px - ax)) / seg
+        if float(off.max()) > self.vertex_xy_tolerance:
+            return False
+        if self._clear is None or self.p.arc_clearance <= 0:
+            return True
+        need = min(self.p.arc_clearance, self.clearance_at(pose[0], pose[1]))
+        return all(self.clearance_at(qx, qy) >= need - 1e-9 for qx, qy in track)
 
     def _back_onto_start(self, x: float, y: float, th: float, dt: float) -> float:
         """The reverse speed (< 0) that takes a robot which braked past the new path's start back

@@ -176,5 +176,9 @@ def test_the_agent_option_drives_fewer_vertices_on_segments_clear_of_the_inflate
     finally:
         env.close()
         env2.close()
-    with pytest.raises(ValueError, match="parameter vertex_cost"):
-        make_agent("improved_astar", gym.make("AStarLab-v0"), vertex_cost=-0.1)
+    env3 = gym.make("AStarLab-v0")
+    try:
+        with pytest.raises(ValueError, match="parameter vertex_cost"):
+            make_agent("improved_astar", env3, vertex_cost=-0.1)
+    finally:
+        env3.close()

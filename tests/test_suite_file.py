@@ -338,3 +338,13 @@ def test_suite_file_scenarios_are_the_registered_ones():
     from astarlab.envs.suite_file import BASE_SCENARIOS
 
     assert set(BASE_SCENARIOS) == set(scenarios.SCENARIOS)
+
+
+def test_the_lab_seeds_study_file_is_valid_and_names_the_readme_configurations():
+    """scripts/lab_seeds.yaml (README, Results: the lab crowds over ten seeds) loads: 2 crowds x 10 seeds,
+    every agent entry a real improved_astar configuration."""
+    path = Path(__file__).resolve().parents[1] / "scripts" / "lab_seeds.yaml"
+    assert validate_suite_file(path) == []
+    spec = load_suite_file(path)
+    assert len(spec.runs) == 20 and {r.seed for r in spec.runs} == set(range(10))
+    assert {r.humans for r in spec.runs} == {5, 10} and all(r.episodes == 100 for r in spec.runs)

@@ -70,7 +70,7 @@ def test_a_tracker_reverse_needs_a_clear_rear():
         assert (v < 0) == clear, (start, v)
 
 
-def _drive_north_then(path_of, eps_steps=120, **st_kwargs):
+def _drive_north_then(path_of, steps_after=120, **st_kwargs):
     """The real env's robot driving north at full speed gets ``path_of(position)``; returns the new
     path, the tracker, the prediction it made at that moment, and the poses and commands after."""
     from astarlab.agents.stop_and_turn import StopAndTurn
@@ -89,11 +89,12 @@ def _drive_north_then(path_of, eps_steps=120, **st_kwargs):
     ctrl.set_path(path)
     predicted = ctrl.drive_on_track(info["pose"], obs["velocity"], cfg["dt"])
     poses, cmds = [], []
-    for _ in range(eps_steps):
+    for _ in range(steps_after):
         v, w = ctrl.compute(info["pose"], obs["velocity"], cfg["dt"])
         cmds.append((v, w))
         obs, _, _, _, info = env.step(np.array([v / cfg["v_max"], w / cfg["w_max"]], dtype=np.float32))
         poses.append(info["pose"][:2])
+    env.close()
     return path, ctrl, predicted, np.asarray(poses, dtype=float), np.asarray(cmds)
 
 

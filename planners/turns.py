@@ -41,6 +41,7 @@ from .search import los_mode_code
 
 __all__ = ["merge_turns"]
 
+
 def merge_turns(grid: OccupancyGrid, cells, *, vertex_cost: float, max_run_turn: float = math.radians(150),
                 search_radius: int = 2, los_mode: str = "corner_safe") -> np.ndarray:
     """The path ``cells`` with runs of same-direction turns merged into corners (module docstring).
